@@ -1,0 +1,87 @@
+"""Exception hierarchy of impactpb.
+
+Every error the library raises on purpose derives from :class:`ImpactPBError`,
+so a caller (and the CLI, which turns them into exit code 2 or 1) can catch one
+base class. Each subclass carries the fields that locate the problem.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+class ImpactPBError(Exception):
+    """Base class of every error raised by impactpb."""
+
+
+class InputError(ImpactPBError):
+    """Bad input from the user: a config, a file, an argument (CLI exit code 2)."""
+
+
+class ConfigError(InputError):
+    """A config field holds a bad value.
+
+    Attributes:
+        field: Dotted path of the field, e.g. ``controller.kv``.
+        message: What was expected and what was found.
+    """
+
+    def __init__(self, field: str, message: str) -> None:
+        self.field = field
+        self.message = message
+        super().__init__(f"{field}: {message}" if field else message)
+
+
+class URDFError(InputError):
+    """A robot description cannot be loaded or is physically invalid.
+
+    Attributes:
+        path: The URDF file (or example-robot-data name) concerned.
+        message: What is wrong.
+    """
+
+    def __init__(self, path: str | Path | None, message: str) -> None:
+        self.path = None if path is None else str(path)
+        self.message = message
+        super().__init__(f"{self.path}: {message}" if self.path else message)
+
+
+class SurfaceError(InputError):
+    """A surface is ill-defined (zero normal, negative radius, ...)."""
+
+
+class ImpactError(ImpactPBError):
+    """The impact map cannot be formed (singular contact, tip not at the surface)."""
+
+
+class ReferenceError(InputError):  # noqa: A001 - the design's name, shadows a rarely used builtin
+    """A reference motion violates the paper's conditions (10)-(14) or cannot be designed."""
+
+
+class PenetrationError(InputError):
+    """An initial state has the tip inside the surface (f < 0)."""
+
+
+class SimulationError(ImpactPBError):
+    """The simulation failed (divergence, NaN); the partial trajectory is kept.
+
+    Attributes:
+        time: Simulated time of the failure [s].
+        cause: Short description of the cause.
+        robot: Index of the robot in the batch, or None.
+        trajectory: The trajectory up to the failure, when available.
+    """
+
+    def __init__(
+        self,
+        time: float,
+        cause: str,
+        robot: int | None = None,
+        trajectory: object | None = None,
+    ) -> None:
+        self.time = time
+        self.cause = cause
+        self.robot = robot
+        self.trajectory = trajectory
+        who = "" if robot is None else f" (robot {robot})"
+        super().__init__(f"simulation failed at t = {time:.6f} s{who}: {cause}")
