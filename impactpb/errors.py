@@ -46,6 +46,36 @@ class URDFError(InputError):
         super().__init__(f"{self.path}: {message}" if self.path else message)
 
 
+class KinematicsError(InputError):
+    """Inverse kinematics failed: no convergence, or convergence onto a singularity.
+
+    Attributes:
+        target: The requested tip position (3,) [m].
+        q: The best configuration found (n,) [rad] or [m].
+        residual: Distance from the tip to the target at ``q`` [m].
+        min_singular_value: Smallest singular value of the tip Jacobian at ``q`` [m/rad].
+        iterations: Iterations performed.
+        message: What went wrong.
+    """
+
+    def __init__(
+        self,
+        message: str,
+        target: object,
+        q: object,
+        residual: float,
+        min_singular_value: float,
+        iterations: int,
+    ) -> None:
+        self.message = message
+        self.target = target
+        self.q = q
+        self.residual = residual
+        self.min_singular_value = min_singular_value
+        self.iterations = iterations
+        super().__init__(message)
+
+
 class SurfaceError(InputError):
     """A surface is ill-defined (zero normal, negative radius, ...)."""
 

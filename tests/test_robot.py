@@ -1,0 +1,604 @@
+"""Tests of impactpb.robot (Robot), impactpb.robot_urdf (loading) and impactpb.robot_catalog.
+
+Oracles: the closed-form dynamics of the paper's 2-link arm (Section V) and of a uniform-rod
+pendulum, central finite differences, M⁻¹(τ − D q̇ − b) against ABA, energy balance of a
+passive RK4 integration, and the per-sample Pinocchio calls for the batched paths.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from impactpb.errors import ImpactPBError, InputError, URDFError
+from impactpb.robot import KinematicsError, Robot
+from impactpb.robot_catalog import CATALOG
+
+# Paper, Section V
+M1, M2, L1, L2, LG1, LG2, I1, I2 = 3.0, 2.0, 0.3, 0.25, 0.13, 0.1, 0.01, 0.005
+G0 = 9.81
+
+
+def paper_mass_matrix(q: np.ndarray) -> np.ndarray:
+    c2 = np.cos(q[1])
+    m11 = I1 + I2 + M1 * LG1**2 + M2 * (L1**2 + LG2**2 + 2 * L1 * LG2 * c2)
+    m12 = I2 + M2 * (LG2**2 + L1 * LG2 * c2)
+    m22 = I2 + M2 * LG2**2
+    return np.array([[m11, m12], [m12, m22]])
+
+
+def paper_tip(q: np.ndarray) -> np.ndarray:
+    return np.array(
+        [
+            L1 * np.cos(q[0]) + L2 * np.cos(q[0] + q[1]),
+            L1 * np.sin(q[0]) + L2 * np.sin(q[0] + q[1]),
+            0.0,
+        ]
+    )
+
+
+def paper_gravity(q: np.ndarray) -> np.ndarray:
+    # gravity (0, -g, 0): PE = g (m1 lg1 sin q1 + m2 (l1 sin q1 + lg2 sin(q1 + q2)))
+    c1, c12 = np.cos(q[0]), np.cos(q[0] + q[1])
+    return G0 * np.array([(M1 * LG1 + M2 * L1) * c1 + M2 * LG2 * c12, M2 * LG2 * c12])
+
+
+def paper_coriolis(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    h = M2 * L1 * LG2 * np.sin(q[1])
+    return np.array([-h * (2 * v[0] * v[1] + v[1] ** 2), h * v[0] ** 2])
+
+
+def random_configs(robot: Robot, count: int, seed: int) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    lo = np.where(np.isfinite(robot.lower_limits), robot.lower_limits, -np.pi)
+    hi = np.where(np.isfinite(robot.upper_limits), robot.upper_limits, np.pi)
+    return rng.uniform(lo, hi, size=(count, robot.n))
+
+
+# ---------------------------------------------------------------------------------------------
+# The paper's arm against its closed form
+# ---------------------------------------------------------------------------------------------
+
+
+def test_paper_urdf_parameters(paper_robot: Robot) -> None:
+    model = paper_robot.model
+    assert paper_robot.n == paper_robot.nq == paper_robot.nv == 2
+    assert paper_robot.joint_names == ("joint1", "joint2")
+    for joint_id, mass, com, izz in ((1, M1, LG1, I1), (2, M2, LG2, I2)):
+        inertia = model.inertias[joint_id]
+        assert inertia.mass == pytest.approx(mass, abs=1e-15)
+        np.testing.assert_allclose(inertia.lever, [com, 0.0, 0.0], atol=1e-15)
+        assert inertia.inertia[2, 2] == pytest.approx(izz, abs=1e-15)
+    np.testing.assert_allclose(paper_robot.model.gravity.linear, [0.0, -G0, 0.0])
+    assert paper_robot.visual_model is not None
+    assert paper_robot.visual_model.ngeoms == 6  # base box, 2 × (cylinder + sphere), tip
+
+
+def test_paper_mass_matrix_matches_closed_form(paper_robot: Robot) -> None:
+    configs = random_configs(paper_robot, 25, seed=1)
+    errors = [np.abs(paper_robot.mass_matrix(q) - paper_mass_matrix(q)).max() for q in configs]
+    assert max(errors) < 1e-12
+    m = paper_robot.mass_matrix(configs[0])
+    assert np.array_equal(m, m.T)
+
+
+def test_paper_tip_position_matches_paper(paper_robot: Robot) -> None:
+    for q in random_configs(paper_robot, 20, seed=2):
+        np.testing.assert_allclose(paper_robot.tip_position(q), paper_tip(q), rtol=0, atol=1e-14)
+
+
+def test_paper_gravity_and_coriolis_match_closed_form(paper_robot: Robot) -> None:
+    rng = np.random.default_rng(3)
+    for q in random_configs(paper_robot, 20, seed=3):
+        v = rng.normal(scale=3.0, size=2)
+        np.testing.assert_allclose(paper_robot.gravity_torque(q), paper_gravity(q), atol=1e-12)
+        np.testing.assert_allclose(
+            paper_robot.bias_forces(q, v), paper_gravity(q) + paper_coriolis(q, v), atol=1e-12
+        )
+
+
+def test_paper_energies_match_closed_form(paper_robot: Robot) -> None:
+    rng = np.random.default_rng(4)
+    for q in random_configs(paper_robot, 10, seed=4):
+        v = rng.normal(size=2)
+        pe = G0 * (M1 * LG1 * np.sin(q[0]) + M2 * (L1 * np.sin(q[0]) + LG2 * np.sin(q[0] + q[1])))
+        assert paper_robot.potential_energy(q) == pytest.approx(pe, abs=1e-12)
+        ke = 0.5 * v @ paper_mass_matrix(q) @ v
+        assert paper_robot.kinetic_energy(q, v) == pytest.approx(ke, abs=1e-12)
+
+
+def test_paper_jacobian_and_manipulability_closed_form(paper_robot: Robot) -> None:
+    for q in random_configs(paper_robot, 10, seed=5):
+        s1, c1 = np.sin(q[0]), np.cos(q[0])
+        s12, c12 = np.sin(q[0] + q[1]), np.cos(q[0] + q[1])
+        expected = np.array(
+            [[-L1 * s1 - L2 * s12, -L2 * s12], [L1 * c1 + L2 * c12, L2 * c12], [0.0, 0.0]]
+        )
+        np.testing.assert_allclose(paper_robot.tip_jacobian(q), expected, atol=1e-14)
+        # the product of singular values of a planar 2-link Jacobian is |det| = l1 l2 |sin q2|
+        assert paper_robot.manipulability(q) == pytest.approx(L1 * L2 * abs(np.sin(q[1])))
+    assert paper_robot.min_singular_value(np.array([0.4, 0.0])) < 1e-12
+    assert paper_robot.min_singular_value(np.array([0.4, np.pi / 2])) > 0.05
+
+
+def test_pendulum_closed_form(pendulum: Robot) -> None:
+    for q in (-1.0, 0.0, 0.3, 2.0):
+        qa = np.array([q])
+        np.testing.assert_allclose(pendulum.mass_matrix(qa), [[1.0 / 12.0]], atol=1e-15)
+        np.testing.assert_allclose(
+            pendulum.tip_position(qa), [0.5 * np.cos(q), 0.5 * np.sin(q), 0.0], atol=1e-15
+        )
+        np.testing.assert_allclose(pendulum.gravity_torque(qa), [G0 * 0.25 * np.cos(q)], atol=1e-14)
+        # J q'' = -m g (l/2) cos q for a passive pendulum
+        np.testing.assert_allclose(
+            pendulum.forward_dynamics(qa, [0.0], [0.0]), [-12.0 * G0 * 0.25 * np.cos(q)], rtol=1e-13
+        )
+
+
+# ---------------------------------------------------------------------------------------------
+# General identities on several arms
+# ---------------------------------------------------------------------------------------------
+
+
+@pytest.fixture(params=["paper_robot", "ur5", "panda"])
+def arm(request: pytest.FixtureRequest) -> Robot:
+    robot: Robot = request.getfixturevalue(request.param)
+    return robot
+
+
+def test_jacobian_matches_finite_differences(arm: Robot) -> None:
+    h = 1e-6
+    for q in random_configs(arm, 5, seed=6):
+        jac = arm.tip_jacobian(q)
+        fd = np.empty_like(jac)
+        for j in range(arm.n):
+            dq = np.zeros(arm.n)
+            dq[j] = h
+            fd[:, j] = (arm.tip_position(q + dq) - arm.tip_position(q - dq)) / (2 * h)
+        np.testing.assert_allclose(jac, fd, atol=1e-8)
+
+
+def test_tip_velocity_is_jacobian_times_v(arm: Robot) -> None:
+    rng = np.random.default_rng(7)
+    for q in random_configs(arm, 5, seed=7):
+        v = rng.normal(size=arm.n)
+        np.testing.assert_allclose(arm.tip_velocity(q, v), arm.tip_jacobian(q) @ v, atol=1e-13)
+
+
+def test_forward_dynamics_with_damping(test_data_dir: Path) -> None:
+    damping = (0.4, 0.25, 0.1)
+    robot = Robot.from_urdf(
+        test_data_dir / "three_link_arm.urdf", "tool", gravity=(0.1, -0.2, -9.81), damping=damping
+    )
+    np.testing.assert_array_equal(robot.damping, damping)
+    rng = np.random.default_rng(8)
+    for q in random_configs(robot, 10, seed=8):
+        v, tau, a = rng.normal(size=(3, robot.n))
+        # ABA against the independent M⁻¹ (τ − D q̇ − b)
+        expected = np.linalg.solve(
+            robot.mass_matrix(q), tau - np.asarray(damping) * v - robot.bias_forces(q, v)
+        )
+        np.testing.assert_allclose(robot.forward_dynamics(q, v, tau), expected, atol=1e-10)
+        # forward ∘ inverse = identity, both including D q̇
+        np.testing.assert_allclose(
+            robot.forward_dynamics(q, v, robot.inverse_dynamics(q, v, a)), a, atol=1e-10
+        )
+        np.testing.assert_allclose(
+            robot.inverse_dynamics(q, v, robot.forward_dynamics(q, v, tau)), tau, atol=1e-10
+        )
+
+
+def test_damping_defaults_to_urdf_values(test_data_dir: Path) -> None:
+    robot = Robot.from_urdf(test_data_dir / "three_link_arm.urdf", "tool")
+    np.testing.assert_array_equal(robot.damping, [0.0, 0.1, 0.05])
+    np.testing.assert_array_equal(robot.gravity, [0.0, 0.0, -9.81])
+
+
+@pytest.mark.parametrize("name", ["paper_robot", "panda"])
+def test_batched_equals_looped(name: str, request: pytest.FixtureRequest) -> None:
+    robot: Robot = request.getfixturevalue(name)
+    rng = np.random.default_rng(9)
+    batch = 16
+    q = random_configs(robot, batch, seed=9)
+    v, tau, a = rng.normal(size=(3, batch, robot.n))
+
+    def close(batched: np.ndarray, looped: list[np.ndarray]) -> None:
+        np.testing.assert_allclose(batched, np.stack(looped), rtol=0, atol=1e-14)
+
+    close(robot.mass_matrix(q), [robot.mass_matrix(x) for x in q])
+    close(robot.forward_dynamics(q, v, tau), [robot.forward_dynamics(*s) for s in zip(q, v, tau)])
+    close(
+        robot.forward_dynamics(q, v, tau, threads=2),
+        [robot.forward_dynamics(*s) for s in zip(q, v, tau)],
+    )
+    close(robot.inverse_dynamics(q, v, a), [robot.inverse_dynamics(*s) for s in zip(q, v, a)])
+    close(robot.bias_forces(q, v), [robot.bias_forces(*s) for s in zip(q, v)])
+    close(robot.gravity_torque(q), [robot.gravity_torque(x) for x in q])
+    close(robot.tip_position(q), [robot.tip_position(x) for x in q])
+    close(robot.tip_jacobian(q), [robot.tip_jacobian(x) for x in q])
+    close(robot.tip_velocity(q, v), [robot.tip_velocity(*s) for s in zip(q, v)])
+    close(robot.kinetic_energy(q, v), [np.float64(robot.kinetic_energy(*s)) for s in zip(q, v)])
+    close(robot.potential_energy(q), [np.float64(robot.potential_energy(x)) for x in q])
+    close(robot.manipulability(q), [np.float64(robot.manipulability(x)) for x in q])
+
+
+def test_output_shapes(paper_robot: Robot) -> None:
+    q = np.array([0.1, 0.2])
+    assert paper_robot.mass_matrix(q).shape == (2, 2)
+    assert paper_robot.mass_matrix(q[None]).shape == (1, 2, 2)
+    assert paper_robot.tip_position(q).shape == (3,)
+    assert paper_robot.tip_position(q[None]).shape == (1, 3)
+    assert paper_robot.tip_jacobian(q).shape == (3, 2)
+    assert paper_robot.tip_jacobian(np.stack([q, q, q])).shape == (3, 3, 2)
+    assert paper_robot.forward_dynamics(q[None], q[None], q[None]).shape == (1, 2)
+    assert isinstance(paper_robot.kinetic_energy(q, q), float)
+    assert paper_robot.potential_energy(np.stack([q, q])).shape == (2,)
+
+
+def test_batch_pool_is_cached(paper_robot: Robot) -> None:
+    pool = paper_robot.batch_pool(16)
+    assert pool is paper_robot.batch_pool(16)
+    assert pool.threads == 1
+    assert paper_robot.batch_pool(16, threads=2).threads == 2
+    assert paper_robot.batch_pool(1, threads=4).threads == 1  # never more threads than robots
+    with pytest.raises(InputError, match="batch_size"):
+        paper_robot.batch_pool(0)
+    with pytest.raises(InputError, match="threads"):
+        paper_robot.batch_pool(4, threads=0)
+
+
+def rk4_energy_drift(robot: Robot, q: np.ndarray, v: np.ndarray, dt: float, steps: int) -> tuple:
+    tau = np.zeros(robot.n)
+
+    def f(q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return v, robot.forward_dynamics(q, v, tau)
+
+    energy0 = robot.kinetic_energy(q, v) + robot.potential_energy(q)
+    energies = []
+    for _ in range(steps):
+        k1 = f(q, v)
+        k2 = f(q + dt / 2 * k1[0], v + dt / 2 * k1[1])
+        k3 = f(q + dt / 2 * k2[0], v + dt / 2 * k2[1])
+        k4 = f(q + dt * k3[0], v + dt * k3[1])
+        q = q + dt / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
+        v = v + dt / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+        energies.append(robot.kinetic_energy(q, v) + robot.potential_energy(q))
+    return energy0, np.array(energies)
+
+
+def test_passive_energy_is_conserved(paper_robot: Robot, ur5: Robot) -> None:
+    # a KE/PE consistency check: any sign or factor error in either would show as a drift
+    e0, energies = rk4_energy_drift(
+        paper_robot, np.array([0.3, -0.5]), np.array([1.0, -2.0]), dt=2.5e-4, steps=2000
+    )
+    assert np.abs(energies - e0).max() < 1e-9 * max(abs(e0), 1.0)
+    assert np.ptp(paper_robot.potential_energy(np.array([[0.3, -0.5], [1.2, 0.4]]))) > 1.0
+    e0, energies = rk4_energy_drift(
+        ur5,
+        np.array([0.1, -1.0, 1.2, -0.5, 0.4, 0.2]),
+        np.array([0.5, -0.3, 0.4, 1.0, -0.8, 0.6]),
+        dt=5e-4,
+        steps=400,
+    )
+    assert np.abs(energies - e0).max() < 1e-9 * abs(e0)
+
+
+def test_damped_energy_decreases(test_data_dir: Path) -> None:
+    robot = Robot.from_urdf(test_data_dir / "three_link_arm.urdf", "tool", damping=(0.5, 0.5, 0.5))
+    e0, energies = rk4_energy_drift(
+        robot, np.array([0.2, 0.5, -0.4]), np.array([2.0, -1.0, 1.5]), dt=5e-4, steps=400
+    )
+    assert energies[-1] < e0 - 0.05
+    assert np.all(np.diff(energies) < 1e-12)
+
+
+# ---------------------------------------------------------------------------------------------
+# Inverse kinematics
+# ---------------------------------------------------------------------------------------------
+
+
+def test_ik_paper_arm_reaches_the_papers_impact_point(paper_robot: Robot) -> None:
+    target = np.array([-0.2, -0.3, 0.0])  # on the wall f(x) = x + 0.2 = 0
+    q = paper_robot.inverse_kinematics(target, q_seed=np.array([-1.5, 1.0]))
+    assert np.linalg.norm(paper_robot.tip_position(q) - target) <= 1e-10
+    np.testing.assert_allclose(paper_tip(q), target, atol=1e-10)
+
+
+def test_ik_ur5_and_panda_within_limits(ur5: Robot, panda: Robot) -> None:
+    for robot, q_ref in (
+        (ur5, np.array([0.3, -1.2, 1.4, -0.4, 0.5, 0.1])),
+        (panda, np.array([0.2, -0.3, 0.1, -2.0, 0.1, 1.8, 0.5])),
+    ):
+        target = robot.tip_position(q_ref) + np.array([0.04, -0.03, 0.05])
+        seed = np.clip(q_ref + 0.3, robot.lower_limits, robot.upper_limits)
+        q = robot.inverse_kinematics(target, q_seed=seed)
+        assert np.linalg.norm(robot.tip_position(q) - target) <= 1e-10
+        assert np.all(q >= robot.lower_limits) and np.all(q <= robot.upper_limits)
+
+
+def test_ik_unreachable_target_raises(paper_robot: Robot) -> None:
+    with pytest.raises(KinematicsError, match="did not converge") as info:
+        paper_robot.inverse_kinematics(np.array([1.0, 0.0, 0.0]), q_seed=np.array([0.3, 0.3]))
+    err = info.value
+    assert isinstance(err, InputError)
+    assert err.residual == pytest.approx(1.0 - (L1 + L2), abs=1e-6)
+    assert err.min_singular_value < 1e-3
+    assert "out of reach" in str(err)
+    assert err.q.shape == (2,)
+    with pytest.raises(KinematicsError, match="outside the workspace"):
+        paper_robot.inverse_kinematics(np.array([0.2, 0.1, 0.3]), q_seed=np.array([0.3, 0.3]))
+
+
+def test_ik_singular_solution_raises(paper_robot: Robot) -> None:
+    with pytest.raises(KinematicsError, match="singular configuration") as info:
+        paper_robot.inverse_kinematics(
+            np.array([L1 + L2, 0.0, 0.0]), q_seed=np.array([0.3, 0.3]), tol=1e-6, singular_tol=1e-2
+        )
+    assert info.value.residual <= 1e-6
+
+
+def test_ik_bad_arguments(paper_robot: Robot) -> None:
+    with pytest.raises(InputError, match="target"):
+        paper_robot.inverse_kinematics(np.array([0.1, 0.2]), q_seed=np.zeros(2))
+    with pytest.raises(InputError, match="q_seed"):
+        paper_robot.inverse_kinematics(np.array([0.1, 0.2, 0.0]), q_seed=np.zeros(3))
+    with pytest.raises(InputError, match="tol"):
+        paper_robot.inverse_kinematics(np.array([0.1, 0.2, 0.0]), q_seed=np.zeros(2), tol=0.0)
+    with pytest.raises(InputError, match="max_iter"):
+        paper_robot.inverse_kinematics(np.array([0.1, 0.2, 0.0]), np.zeros(2), max_iter=0)
+
+
+# ---------------------------------------------------------------------------------------------
+# Input validation and read-only state
+# ---------------------------------------------------------------------------------------------
+
+
+def test_bad_state_shapes_raise_input_error(paper_robot: Robot) -> None:
+    with pytest.raises(InputError, match=r"q: expected shape \(2,\) or \(B, 2\)"):
+        paper_robot.mass_matrix(np.zeros(3))
+    with pytest.raises(InputError, match="v: expected shape"):
+        paper_robot.forward_dynamics(np.zeros((4, 2)), np.zeros((3, 2)), np.zeros((4, 2)))
+    with pytest.raises(InputError, match="tau: expected shape"):
+        paper_robot.forward_dynamics(np.zeros(2), np.zeros(2), np.zeros(3))
+    with pytest.raises(InputError, match="q: expected shape"):
+        paper_robot.tip_position("abc")
+    with pytest.raises(InputError, match="a: expected shape"):
+        paper_robot.inverse_dynamics(np.zeros(2), np.zeros(2), None)
+
+
+def test_handed_out_arrays_are_read_only(paper_robot: Robot) -> None:
+    for array in (
+        paper_robot.gravity,
+        paper_robot.damping,
+        paper_robot.lower_limits,
+        paper_robot.upper_limits,
+    ):
+        with pytest.raises(ValueError):
+            array[0] = 1.0
+    dirs = paper_robot.package_dirs
+    dirs.append("/elsewhere")
+    assert "/elsewhere" not in paper_robot.package_dirs
+
+
+def test_constructor_copies_the_model(paper_robot: Robot) -> None:
+    model = pin.Model(paper_robot.model)
+    robot = Robot(model, "tip", gravity=(0.0, 0.0, -1.0))
+    model.gravity = pin.Motion(np.array([5.0, 5.0, 5.0]), np.zeros(3))
+    np.testing.assert_array_equal(robot.model.gravity.linear, [0.0, 0.0, -1.0])
+    assert robot.gravity_torque(np.zeros(2)) == pytest.approx(np.zeros(2))
+
+
+# ---------------------------------------------------------------------------------------------
+# URDF loading: conversions and bad input
+# ---------------------------------------------------------------------------------------------
+
+
+def test_user_urdf_outside_robots_dir(test_data_dir: Path) -> None:
+    robot = Robot.from_urdf(test_data_dir / "three_link_arm.urdf", "tool", name="user arm")
+    assert robot.name == "user arm"
+    assert robot.n == 3
+    assert robot.urdf_path == (test_data_dir / "three_link_arm.urdf").resolve()
+    assert robot.visual_model is not None and robot.visual_model.ngeoms == 5
+    np.testing.assert_allclose(robot.tip_position(np.zeros(3)), [0.65, 0.0, 0.4], atol=1e-15)
+
+
+def test_locked_joint_at_given_value(test_data_dir: Path) -> None:
+    path = test_data_dir / "three_link_arm.urdf"
+    full = Robot.from_urdf(path, "tool")
+    reduced = Robot.from_urdf(path, "tool", locked_joints={"joint2": 0.5})
+    assert reduced.n == 2
+    assert reduced.joint_names == ("joint1", "joint3")
+    assert reduced.locked_joints == {"joint2": 0.5}
+    assert reduced.visual_model is not None
+    for q in ([0.3, -0.7], [-1.0, 1.2]):
+        np.testing.assert_allclose(
+            reduced.tip_position(np.array(q)),
+            full.tip_position(np.array([q[0], 0.5, q[1]])),
+            atol=1e-14,
+        )
+
+
+def test_continuous_joint_becomes_unlimited_revolute(test_data_dir: Path) -> None:
+    robot = Robot.from_urdf(test_data_dir / "continuous_joint.urdf", "tip")
+    assert robot.converted_joints == ("joint1",)
+    assert robot.n == robot.nq == robot.nv == 2
+    assert robot.lower_limits[0] == -np.inf and robot.upper_limits[0] == np.inf
+    # the angle is the configuration: a full turn brings the tip back
+    q = np.array([0.7, 0.2])
+    np.testing.assert_allclose(
+        robot.tip_position(q + [2 * np.pi, 0.0]), robot.tip_position(q), atol=1e-14
+    )
+
+
+def test_placeholder_limits_are_unlimited(test_data_dir: Path) -> None:
+    robot = Robot.from_urdf(test_data_dir / "placeholder_limits.urdf", "tip")
+    np.testing.assert_array_equal(robot.lower_limits, [-3.14, -np.inf])
+    np.testing.assert_array_equal(robot.upper_limits, [3.14, np.inf])
+
+
+def test_missing_mesh_loads_without_visuals(test_data_dir: Path) -> None:
+    robot = Robot.from_urdf(test_data_dir / "missing_mesh.urdf", "tip")
+    assert robot.visual_model is None
+    assert robot.visual_error is not None and "missing.stl" in robot.visual_error
+    assert robot.n == 2
+
+
+BAD_FILES = [
+    ("malformed.urdf", r"malformed XML at line 10, column \d+: mismatched tag"),
+    ("not_a_robot.urdf", r"root element is <sdf>, expected <robot>"),
+    ("no_name.urdf", r"<robot> has no name"),
+    ("negative_mass.urdf", r"link 'link2' has a negative mass -1\.0 kg"),
+    ("zero_mass.urdf", r"link 'link2' has zero mass but a non-zero inertia"),
+    ("indefinite_inertia.urdf", r"link 'link1' .* not positive definite"),
+    ("triangle_inertia.urdf", r"link 'link1' .* triangle inequality"),
+    ("floating_joint.urdf", r"joint 'float_base' is floating: .*fixed-base"),
+    ("planar_joint.urdf", r"joint 'slide_base' is planar"),
+    ("no_limit.urdf", r"joint 'joint2' is revolute but has no <limit>"),
+    ("undefined_link.urdf", r"child link 'ghost' is not defined"),
+    ("two_parents.urdf", r"link 'link2' is the child of two joints"),
+    ("massless_joint.urdf", r"mass matrix is singular .* joint 'joint2' moves no mass"),
+]
+
+
+@pytest.mark.parametrize(("filename", "message"), BAD_FILES)
+def test_bad_urdf_raises_urdf_error(
+    filename: str, message: str, test_data_dir: Path, capfd: pytest.CaptureFixture[str]
+) -> None:
+    path = test_data_dir / filename
+    with pytest.raises(URDFError, match=message) as info:
+        Robot.from_urdf(path, "tip")
+    assert info.value.path == str(path.resolve())
+    # caught before Pinocchio/urdfdom, which would print to stderr
+    assert capfd.readouterr().err == ""
+
+
+def test_missing_file(tmp_path: Path) -> None:
+    with pytest.raises(URDFError, match="file not found") as info:
+        Robot.from_urdf(tmp_path / "nothing.urdf", "tip")
+    assert info.value.path == str((tmp_path / "nothing.urdf").resolve())
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"tip_frame": "nope"}, r"unknown tip frame 'nope'; frames that move .*link2, .*tip"),
+        ({"tip_frame": "base"}, r"tip frame 'base' is fixed to the base"),
+        ({"gravity": (0.0, -9.81)}, r"gravity: expected 3 finite values"),
+        ({"gravity": (0.0, np.nan, 0.0)}, r"gravity: expected 3 finite values"),
+        ({"damping": (0.1,)}, r"damping: expected 2 finite values .* 2-joint robot"),
+        ({"damping": (0.1, -0.2)}, r"damping: values must be >= 0"),
+        ({"locked_joints": ["elbow"]}, r"locked_joints: unknown joint 'elbow'; movable joints: "),
+        ({"locked_joints": "joint1"}, r"locked_joints: expected a list of joint names"),
+        ({"locked_joints": {"joint1": 4.0}}, r"locked_joints\.joint1: value 4\.0 is outside"),
+        ({"locked_joints": ["joint1", "joint2"]}, r"every joint is locked"),
+        ({"extra_frames": {"tip": ("link2", (0, 0, 0))}}, r"extra_frames\.tip: .* already exists"),
+        ({"extra_frames": {"t2": ("nowhere", (0, 0, 0))}}, r"unknown parent frame 'nowhere'"),
+    ],
+)
+def test_bad_arguments_raise_urdf_error(kwargs: dict, message: str, test_data_dir: Path) -> None:
+    arguments = {"tip_frame": "tip", **kwargs}
+    with pytest.raises(URDFError, match=message):
+        Robot.from_urdf(test_data_dir / "valid_two_link.urdf", **arguments)
+
+
+def test_extra_frame_offsets_tip(test_data_dir: Path) -> None:
+    robot = Robot.from_urdf(
+        test_data_dir / "valid_two_link.urdf",
+        "probe",
+        extra_frames={"probe": ("tip", (0.05, 0.0, 0.0))},
+    )
+    np.testing.assert_allclose(robot.tip_position(np.zeros(2)), [0.45, 0.0, 0.0], atol=1e-15)
+    assert "probe" in robot.frame_names
+
+
+def test_nq_not_equal_nv_model_rejected() -> None:
+    model = pin.Model()
+    joint = model.addJoint(0, pin.JointModelRUBZ(), pin.SE3.Identity(), "wheel")
+    model.appendBodyToJoint(joint, pin.Inertia.FromCylinder(1.0, 0.1, 0.1), pin.SE3.Identity())
+    model.addBodyFrame("rim", joint, pin.SE3.Identity(), 0)
+    with pytest.raises(URDFError, match=r"joint 'wheel' .* nq = 2, nv = 1"):
+        Robot(model, "rim")
+
+
+# ---------------------------------------------------------------------------------------------
+# example-robot-data catalogue
+# ---------------------------------------------------------------------------------------------
+
+# The documented catalogue (robot_catalog module docstring): name → (n, default tip frame)
+DOCUMENTED = {
+    "asr_twodof": (2, "Tip"),
+    "double_pendulum": (2, "tip"),
+    "finger_edu": (3, "finger_tip_link"),
+    "kinova": (6, "j2s6s200_end_effector"),
+    "panda": (7, "panda_hand_tcp"),
+    "so100": (6, "gripper"),
+    "so101": (5, "gripper_frame_link"),
+    "talos_left_arm": (6, "wrist_left_ft_tool_link"),
+    "ur3": (6, "tool0"),
+    "ur5": (6, "tool0"),
+    "ur10": (6, "tool0"),
+    "xarm7": (7, "link_eef"),
+    "z1": (6, "gripperStator"),
+}
+
+
+def test_catalogue_is_the_documented_one() -> None:
+    assert {name: (e.n, e.tip_frame) for name, e in CATALOG.items()} == DOCUMENTED
+    infos = Robot.available_example_robots()
+    assert [info.name for info in infos] == sorted(DOCUMENTED)
+    for info in infos:
+        assert (info.n, info.tip_frame) == DOCUMENTED[info.name]
+        assert info.tip_frame in info.frames
+        assert info.urdf.is_file()
+
+
+@pytest.mark.parametrize("name", sorted(DOCUMENTED))
+def test_every_catalogue_arm_loads(name: str) -> None:
+    robot = Robot.from_example_robot_data(name)
+    n, tip = DOCUMENTED[name]
+    assert robot.name == name
+    assert robot.n == robot.nq == robot.nv == robot.model.nq == robot.model.nv == n
+    assert robot.tip_frame == tip
+    assert robot.visual_model is not None, robot.visual_error
+    q = random_configs(robot, 1, seed=10)[0]
+    assert np.all(np.linalg.eigvalsh(robot.mass_matrix(q)) > 0)
+    assert np.all(np.isfinite(robot.forward_dynamics(q, np.zeros(n), np.zeros(n))))
+    assert robot.tip_jacobian(q).shape == (3, n)
+    assert np.abs(robot.tip_jacobian(q)).max() > 0
+
+
+def test_panda_fingers_locked_and_unlockable(panda: Robot) -> None:
+    assert panda.n == 7
+    assert set(panda.locked_joints) == {"panda_finger_joint1", "panda_finger_joint2"}
+    full = Robot.from_example_robot_data("panda", locked_joints=[])
+    assert full.n == 9
+
+
+def test_kinova_continuous_joints_converted() -> None:
+    robot = Robot.from_example_robot_data("kinova")
+    assert robot.converted_joints == ("j2s6s200_joint_1", "j2s6s200_joint_4", "j2s6s200_joint_6")
+    assert np.isinf(robot.lower_limits[[0, 3, 5]]).all()
+
+
+def test_double_pendulum_tip_at_end_of_link2() -> None:
+    robot = Robot.from_example_robot_data("double_pendulum", gravity=(0.0, 0.0, -9.81))
+    data = robot.model.createData()
+    for q in random_configs(robot, 3, seed=11):
+        pin.framesForwardKinematics(robot.model, data, q)
+        joint2 = data.oMi[robot.model.getJointId("joint2")].translation
+        assert np.linalg.norm(robot.tip_position(q) - joint2) == pytest.approx(0.22, abs=1e-14)
+
+
+def test_unknown_example_robot_lists_known_names() -> None:
+    with pytest.raises(URDFError, match=r"unknown example-robot-data arm; known names: .*panda"):
+        Robot.from_example_robot_data("ur42")
+    with pytest.raises(URDFError, match=r"unknown tip frame 'nope'"):
+        Robot.from_example_robot_data("ur5", tip_frame="nope")
+
+
+def test_errors_share_the_base_class(test_data_dir: Path) -> None:
+    with pytest.raises(ImpactPBError):
+        Robot.from_urdf(test_data_dir / "negative_mass.urdf", "tip")
