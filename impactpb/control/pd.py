@@ -1,0 +1,109 @@
+"""The passivity-based feedback controller of eq. (20).
+
+``τ = −K_v Δq̇ − K_p Δq`` with ``Δq = q − q_d`` and ``Δq̇ = q̇ − q̇_d`` (eq. (20)).
+It needs no model parameter: only the measured state and the desired motion
+``q_d(t) = q_r(t − t_s(i−1))`` of eq. (8). Vectorised over the batch axis: diagonal
+gains are elementwise products, full gain matrices a single matrix product.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from impactpb.control.base import (
+    FloatArray,
+    Gain,
+    check_batch_size,
+    check_state_arrays,
+    infer_joint_count,
+    validate_gain,
+)
+
+
+class PassivityPD:
+    """PD feedback ``τ = −K_v Δq̇ − K_p Δq`` (eq. (20)); stateless.
+
+    Attributes:
+        n: Number of joints.
+        kv: Velocity gain ``K_v`` [N·m·s/rad].
+        kp: Position gain ``K_p`` [N·m/rad].
+    """
+
+    def __init__(
+        self,
+        kv: ArrayLike,
+        kp: ArrayLike,
+        n: int | None = None,
+        *,
+        prefix: str = "controller.",
+    ) -> None:
+        """Create the controller.
+
+        Args:
+            kv: ``K_v`` [N·m·s/rad]: a scalar, ``(n,)`` diagonal or ``(n, n)`` matrix.
+            kp: ``K_p`` [N·m/rad]: a scalar, ``(n,)`` diagonal or ``(n, n)`` matrix.
+            n: Number of joints; inferred from the gains when ``None``.
+            prefix: Field prefix of error messages (``controller.`` gives
+                ``controller.kv: ...``).
+
+        Raises:
+            ConfigError: If a gain has the wrong size, is not finite, or is not
+                positive semidefinite (see :func:`impactpb.control.base.validate_gain`).
+        """
+        self.n = infer_joint_count({"kv": kv, "kp": kp}, n, prefix)
+        self.kv: Gain = validate_gain(kv, "kv", self.n, prefix)
+        self.kp: Gain = validate_gain(kp, "kp", self.n, prefix)
+
+    def reset(self, batch_size: int) -> None:
+        """Nothing to forget (stateless); checks ``batch_size``."""
+        check_batch_size(batch_size)
+
+    def torque(
+        self,
+        s: FloatArray,
+        q: FloatArray,
+        v: FloatArray,
+        q_d: FloatArray,
+        v_d: FloatArray,
+    ) -> FloatArray:
+        """Feedback torque of eq. (20).
+
+        Args:
+            s: Phases ``(B,)`` [s] (unused by the PD, checked for shape).
+            q: Joint positions ``(B, n)`` [rad].
+            v: Joint velocities ``(B, n)`` [rad/s].
+            q_d: Desired positions ``(B, n)`` [rad].
+            v_d: Desired velocities ``(B, n)`` [rad/s].
+
+        Returns:
+            ``τ`` of shape ``(B, n)`` [N·m].
+
+        Raises:
+            ConfigError: If the shapes do not match.
+        """
+        _, q_a, v_a, qd_a, vd_a = check_state_arrays(self.n, s, q, v, q_d, v_d)
+        return self.feedback(q_a - qd_a, v_a - vd_a)
+
+    def feedback(self, dq: FloatArray, dv: FloatArray) -> FloatArray:
+        """``−K_v Δq̇ − K_p Δq`` for errors of shape ``(..., n)`` (eq. (20)).
+
+        Args:
+            dq: Position errors ``Δq = q − q_d`` [rad].
+            dv: Velocity errors ``Δq̇ = q̇ − q̇_d`` [rad/s].
+
+        Returns:
+            The feedback torque [N·m], same shape as the errors.
+        """
+        tau = self.kv.apply(np.asarray(dv, dtype=np.float64))
+        tau += self.kp.apply(np.asarray(dq, dtype=np.float64))
+        np.negative(tau, out=tau)
+        return tau
+
+    def end_cycle(self, robots: NDArray[np.integer[Any]], cycle_time: FloatArray) -> None:
+        """Nothing to record (stateless)."""
+
+    def __repr__(self) -> str:
+        return f"PassivityPD(kv={self.kv.matrix.tolist()}, kp={self.kp.matrix.tolist()})"
