@@ -36,17 +36,28 @@ class _Reference(Protocol):
 
 
 class _Trajectory(Protocol):
-    t: FloatArray
-    q: FloatArray
-    v: FloatArray
-    tau: FloatArray
-    q_d: FloatArray
-    v_d: FloatArray
-    impact_t: FloatArray
-    impact_q: FloatArray
-    impact_v_pre: FloatArray
-    impact_v_post: FloatArray
-    cycle_times: FloatArray
+    @property
+    def t(self) -> FloatArray: ...
+    @property
+    def q(self) -> FloatArray: ...
+    @property
+    def v(self) -> FloatArray: ...
+    @property
+    def tau(self) -> FloatArray: ...
+    @property
+    def q_d(self) -> FloatArray: ...
+    @property
+    def v_d(self) -> FloatArray: ...
+    @property
+    def impact_t(self) -> FloatArray: ...
+    @property
+    def impact_q(self) -> FloatArray: ...
+    @property
+    def impact_v_pre(self) -> FloatArray: ...
+    @property
+    def impact_v_post(self) -> FloatArray: ...
+    @property
+    def cycle_times(self) -> FloatArray: ...
 
 
 def gain_matrix(gain: ArrayLike, n: int) -> FloatArray:
