@@ -58,12 +58,14 @@ _LAZY: dict[str, str] = {
     "SimSettings": "impactpb.sim",
     "simulate": "impactpb.sim",
     "Trajectory": "impactpb.sim",
+    "BuiltExperiment": "impactpb.config",
     "Experiment": "impactpb.config",
     "load_experiment": "impactpb.config",
 }
 
 __all__ = [
     "Box",
+    "BuiltExperiment",
     "ConfigError",
     "Controller",
     "CubicImpactReference",
@@ -121,7 +123,7 @@ def __dir__() -> list[str]:
 
 
 if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
-    from impactpb.config import Experiment, load_experiment
+    from impactpb.config import BuiltExperiment, Experiment, load_experiment
     from impactpb.control import Controller, PassivityPD, RepetitiveController, ZeroTorque
     from impactpb.impact import ImpactLaw, ImpactResult, impact_map, post_impact_velocity
     from impactpb.reference import CubicImpactReference, DesignedReference, design_cubic_reference
