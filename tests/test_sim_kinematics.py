@@ -101,3 +101,40 @@ def test_unsupported_joint_falls_back_to_a_loop() -> None:
     np.testing.assert_allclose(f, f_ref, atol=1e-14)
     np.testing.assert_allclose(fd, fd_ref, atol=1e-13)
     np.testing.assert_allclose(gap.tip(q, v)[0], x_ref, atol=1e-14)
+
+
+@pytest.mark.parametrize("last_prismatic", [False, True])
+def test_prismatic_joints_are_vectorised(last_prismatic: bool) -> None:
+    """RZ → prismatic (unaligned axis) → RY (or prismatic last): the chain of the fallback."""
+    model = pin.Model()
+    inertia = pin.Inertia.FromBox(1.0, 0.2, 0.05, 0.05)
+    j1 = model.addJoint(0, pin.JointModelRZ(), pin.SE3.Identity(), "j1")
+    model.appendBodyToJoint(j1, inertia, pin.SE3.Identity())
+    rot = pin.utils.rpyToMatrix(0.3, -0.2, 0.5)
+    j2 = model.addJoint(
+        j1, pin.JointModelPrismaticUnaligned(np.array([0.6, 0.0, 0.8])),
+        pin.SE3(rot, np.array([0.3, 0.1, 0.0])), "j2",
+    )
+    model.appendBodyToJoint(j2, inertia, pin.SE3.Identity())
+    last_joint = pin.JointModelPY() if last_prismatic else pin.JointModelRY()
+    j3 = model.addJoint(j2, last_joint, pin.SE3(rot.T, np.array([0.0, 0.2, 0.1])), "j3")
+    model.appendBodyToJoint(j3, inertia, pin.SE3.Identity())
+    model.addFrame(
+        pin.Frame("tip", j3, 0, pin.SE3(np.eye(3), np.array([0.1, -0.05, 0.2])), pin.OP_FRAME)
+    )
+    model.lowerPositionLimit[:] = -3.0
+    model.upperPositionLimit[:] = 3.0
+    robot = Robot(model, "tip", gravity=(0, 0, 0))
+    surface = Sphere((0.1, 0.2, 0.3), 0.4)
+    rng = np.random.default_rng(8)
+    q = rng.uniform(-1, 1, (16, 3))
+    v = rng.uniform(-1, 1, (16, 3))
+    gap = BatchTipGap(robot, surface, 16)
+    assert gap.vectorised
+    f_ref, fd_ref, x_ref, xd_ref = _oracle(robot, surface, q, v)
+    x, xd = gap.tip(q, v)
+    np.testing.assert_allclose(x, x_ref, atol=1e-14)
+    np.testing.assert_allclose(xd, xd_ref, atol=1e-13)
+    f, fd = gap(q, v)
+    np.testing.assert_allclose(f, f_ref, atol=1e-14)
+    np.testing.assert_allclose(fd, fd_ref, atol=1e-13)

@@ -8,7 +8,12 @@ the simulator knows ``f`` and ``fdot`` at both ends; this module
   numbers (:func:`hermite_lower_bound`, :func:`hermite_lower_bound_batch`,
   :func:`hermite_critical_points`, :func:`hermite_value`), which flags the *dip* case
   where both ends are outside but the path goes inside in between;
-* finds roots with a bracketed Brent-Dekker solver (:func:`brent_root`);
+* finds roots with a bracketed Brent-Dekker solver (:func:`brent_root`) and snaps them to a
+  canonical grid of spacing ``grid_spacing(event_tol)`` (a power of two, 4.5e-13 s for
+  ``event_tol = 1e-12`` s) with :func:`snap_root`: the nearest grid point to the sign
+  change, so an event time depends on the trajectory only, not on the iterations that
+  found it (a batch and a single run agree even when round-off differs), with no bias
+  that would accumulate over a sequence of impacts;
 * locates the *first* event of a sub-step (:func:`find_first_crossing`) given a
   callback ``g(tau) -> (f, fdot)`` that re-integrates one RK4 step of length ``tau``
   from the sub-step start, so the located state is exactly what the integrator

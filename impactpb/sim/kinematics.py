@@ -136,25 +136,17 @@ class BatchTipGap:
         self.vectorised = vectorised
         self._chain = chain
         self._frame_p = np.array(frame.placement.translation)
-        # Per joint, one constant (3, 14) matrix C = [A | A K | A K² | A a | p | A p_f |
-        # A K p_f | A K² p_f] (A: placement rotation, K: skew of the axis a, p: placement
-        # translation, p_f: tip offset in the last joint's frame), so that the world rotation
-        # R of the parent times C gives, in one BLAS product, everything the joint needs:
-        # R A R_j(q) = R A + sin q (R A K) + (1 − cos q)(R A K²) (Rodrigues), the joint axis
-        # R A a, the placement offset R p and, for the last joint, the tip offset.
-        packed = []
-        for r_pl, p_pl, _, axis, skew, _ in chain:
+        # Per joint constants: A a (the axis in the parent frame) and A K, A K² (K: skew of
+        # the axis, A: placement rotation) for Rodrigues R_j(q) = I + sin q K + (1 − cos q) K²,
+        # and for the tip the columns [A p_f | A K p_f | A K² p_f] (p_f: tip offset in the
+        # last joint's frame), so the last rotation is never formed.
+        consts = []
+        for r_pl, _, _, axis, skew, _ in chain:
             ak = r_pl @ skew
             ak2 = ak @ skew
             pf = self._frame_p
-            packed.append(
-                np.concatenate(
-                    [r_pl, ak, ak2, (r_pl @ axis)[:, None], p_pl[:, None],
-                     (r_pl @ pf)[:, None], (ak @ pf)[:, None], (ak2 @ pf)[:, None]],
-                    axis=1,
-                )
-            )
-        self._packed = packed
+            consts.append((r_pl @ axis, ak, ak2, np.stack([r_pl @ pf, ak @ pf, ak2 @ pf], axis=1)))
+        self._consts = consts
         plane = self._single._plane
         self._plane_n = None if plane is None else np.array(plane[:3])
         self._plane_c = 0.0 if plane is None else plane[3]
@@ -190,53 +182,66 @@ class BatchTipGap:
             for i in range(b):
                 xs[i], xds[i] = self._single.tip(q[i], v[i])
             return xs, xds
-        # The parent's world rotation R is kept as (B, 3, 3) and multiplied by each joint's
-        # packed constant matrix on the (3B, 3) reshape: one BLAS call per joint.
+        # The parent's world rotation R is kept as (B, 3, 3); products with a constant matrix
+        # on the right are one BLAS call on the (3B, 3) reshape. The first joint (R = I) uses
+        # the constants directly and the last one only needs the tip offset.
         rot: FloatArray | None = None  # None: identity (the fixed base)
         pos = np.zeros((b, 3))
         vel = np.zeros((b, 3))
         omega: FloatArray | None = None  # None: zero (the base does not move)
         last = len(self._chain) - 1
-        tip_offset = np.zeros((b, 3))
-        for k, ((_, _, iq, _, _, revolute), packed) in enumerate(
-            zip(self._chain, self._packed, strict=True)
+        tip_offset: FloatArray = np.broadcast_to(self._frame_p, (b, 3))
+        for k, ((r_pl, p_pl, iq, _, skew, revolute), (a_axis, ak, ak2, tip_cols)) in enumerate(
+            zip(self._chain, self._consts, strict=True)
         ):
+            qj = q[:, iq]
+            vj = v[:, iq]
             if rot is None:
-                prod = np.broadcast_to(packed, (b, 3, 14))
+                offset: FloatArray = np.broadcast_to(p_pl, (b, 3))
+                axis_w: FloatArray = np.broadcast_to(a_axis, (b, 3))
             else:
-                prod = (rot.reshape(3 * b, 3) @ packed).reshape(b, 3, 14)
-            base, bk, bk2 = prod[:, :, 0:3], prod[:, :, 3:6], prod[:, :, 6:9]
-            axis_w = prod[:, :, 9]
-            offset = prod[:, :, 10]
+                flat = rot.reshape(3 * b, 3)
+                offset = (flat @ p_pl).reshape(b, 3)
+                axis_w = (flat @ a_axis).reshape(b, 3)
             if omega is not None:
                 vel = vel + _cross(omega, offset)
             pos = pos + offset
-            qj = q[:, iq]
-            vj = v[:, iq]
-            if revolute:
-                turn = axis_w * vj[:, None]
-                omega = turn if omega is None else omega + turn
-                sn = np.sin(qj)
-                cs = 1.0 - np.cos(qj)
-                if k == last:
-                    tip_offset = prod[:, :, 11] + sn[:, None] * prod[:, :, 12]
-                    tip_offset += cs[:, None] * prod[:, :, 13]
-                else:
-                    rot = base + sn[:, None, None] * bk
-                    rot += cs[:, None, None] * bk2
-            else:
-                rot = np.ascontiguousarray(base)
+            if not revolute:
                 slide = axis_w * qj[:, None]
                 if omega is not None:
                     vel = vel + _cross(omega, slide)
                 vel = vel + axis_w * vj[:, None]
                 pos = pos + slide
+                if rot is not None:
+                    rot = (rot.reshape(3 * b, 3) @ r_pl).reshape(b, 3, 3)
+                else:
+                    rot = np.broadcast_to(r_pl, (b, 3, 3))
                 if k == last:
-                    tip_offset = np.ascontiguousarray(prod[:, :, 11])
-        if not self._chain:  # pragma: no cover - a tip frame on the base is rejected by Robot
-            return np.broadcast_to(self._frame_p, (b, 3)).copy(), np.zeros((b, 3))
+                    tip_offset = (rot.reshape(3 * b, 3) @ self._frame_p).reshape(b, 3)
+                continue
+            turn = axis_w * vj[:, None]
+            omega = turn if omega is None else omega + turn
+            sn = np.sin(qj)
+            cs = 1.0 - np.cos(qj)
+            if k == last:
+                if rot is None:
+                    cols = np.broadcast_to(tip_cols, (b, 3, 3))
+                else:
+                    cols = (rot.reshape(3 * b, 3) @ tip_cols).reshape(b, 3, 3)
+                tip_offset = cols[:, :, 0] + sn[:, None] * cols[:, :, 1]
+                tip_offset += cs[:, None] * cols[:, :, 2]
+                continue
+            if rot is None:
+                new_rot = r_pl + sn[:, None, None] * ak
+                new_rot += cs[:, None, None] * ak2
+            else:
+                flat = rot.reshape(3 * b, 3)
+                new_rot = (flat @ r_pl).reshape(b, 3, 3)
+                new_rot += sn[:, None, None] * (flat @ ak).reshape(b, 3, 3)
+                new_rot += cs[:, None, None] * (flat @ ak2).reshape(b, 3, 3)
+            rot = new_rot
         if omega is None:
-            return pos + tip_offset, vel
+            return pos + tip_offset, vel.copy()
         return pos + tip_offset, vel + _cross(omega, tip_offset)
 
 
