@@ -835,8 +835,9 @@ class Robot:
     def _check_mass_matrix(self, source: str | Path | None) -> None:
         """R(q) must be positive definite: every joint has to move some inertia."""
         rng = np.random.default_rng(0)
-        lo = np.where(np.isfinite(self._lower), self._lower, -math.pi)
-        hi = np.where(np.isfinite(self._upper), self._upper, math.pi)
+        # unlimited joints (±inf, or Pinocchio's ±DBL_MAX default of a model built in code)
+        lo = np.where(np.abs(self._lower) < 1e6, self._lower, -math.pi)
+        hi = np.where(np.abs(self._upper) < 1e6, self._upper, math.pi)
         samples = [np.clip(np.zeros(self._n), lo, hi)] + [rng.uniform(lo, hi) for _ in range(2)]
         for q in samples:
             m = self.mass_matrix(q)

@@ -602,3 +602,19 @@ def test_unknown_example_robot_lists_known_names() -> None:
 def test_errors_share_the_base_class(test_data_dir: Path) -> None:
     with pytest.raises(ImpactPBError):
         Robot.from_urdf(test_data_dir / "negative_mass.urdf", "tip")
+
+
+def test_robot_from_a_model_built_in_code_with_default_limits() -> None:
+    import pinocchio as pin
+
+    model = pin.Model()
+    joint = model.addJoint(0, pin.JointModelRZ(), pin.SE3.Identity(), "j1")
+    model.appendBodyToJoint(
+        joint, pin.Inertia(1.0, np.array([0.25, 0.0, 0.0]), np.diag([1e-3, 1e-3, 1e-3])),
+        pin.SE3.Identity(),
+    )
+    model.addFrame(pin.Frame("tip", joint, 0, pin.SE3(np.eye(3), np.array([0.5, 0, 0])),
+                             pin.FrameType.OP_FRAME))
+    assert model.upperPositionLimit[0] > 1e300  # Pinocchio's ±DBL_MAX default
+    robot = Robot(model, "tip", gravity=(0, 0, 0))
+    np.testing.assert_allclose(robot.tip_position(np.array([np.pi / 2])), [0, 0.5, 0], atol=1e-15)
