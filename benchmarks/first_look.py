@@ -4,11 +4,15 @@ For the paper's 2-link arm (robots/uemura_2link.urdf, gravity in the plane, wall
 e = 0.5) this measures, in one process:
 
 * the wall time per simulated RK4 step of ``impactpb.sim.simulate`` at B = 1 and B = 1024,
-  for a passive run (ZeroTorque, no reference) and for the paper's PD (20) with the cubic
-  reference (the controller and reference are other modules: their cost is included);
+  for a passive run (ZeroTorque, no reference), for the paper's PD (20) with the cubic
+  reference and (B = 1) the repetitive controller (32)-(33) (the controller and reference
+  are other modules: their cost is included); the B = 1 back end (``native`` or numpy) and,
+  for the default thread setting (adaptive, ``SimSettings.threads=None``), how many
+  ``abaInParallel`` calls ran with each thread count;
 * the time of the dynamics calls one step makes: 4 ``pin.aba`` calls (WORLD convention, the
   variant the simulator uses) at B = 1, 4 ``pin.abaInParallel`` calls over the batch at
-  B = 1024, timed on the same states the runs visited.
+  B = 1024, timed on the same states the runs visited (for the adaptive default: the
+  faster of 1 thread and all cores).
 
 Run: ``.venv/bin/python benchmarks/first_look.py`` (about a minute on one core). The machine
 is shared, so each number is the best of ``--repeat`` runs.
@@ -24,10 +28,10 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from impactpb.control import PassivityPD, ZeroTorque
+from impactpb.control import PassivityPD, RepetitiveController, ZeroTorque
 from impactpb.reference import design_cubic_reference
 from impactpb.robot import Robot
-from impactpb.sim import InitialState, Plant, SimSettings, Trajectory, simulate
+from impactpb.sim import InitialState, Plant, SimSettings, Trajectory, native, simulate
 from impactpb.surfaces import Plane
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -102,7 +106,8 @@ def main() -> None:
     dq_b = dq0 * rng.uniform(0.5, 1.0, (args.batch, 2))
     ddq_b = ddq0 * rng.uniform(-1.0, 1.0, (args.batch, 2))
 
-    print(f"pinocchio {pin.__version__}, 2-link arm, control 1 kHz, 1 RK4 step per tick")
+    print(f"pinocchio {pin.__version__}, 2-link arm, control 1 kHz, 1 RK4 step per tick, "
+          f"B = 1 back end: {native.backend()}")
     print(f"{'case':<36}{'steps':>7}{'µs/step':>11}{'ABA µs':>10}{'ratio':>8}"
           f"{'impacts':>9}")
 
@@ -111,10 +116,11 @@ def main() -> None:
     cases: list[tuple[str, int, float, str, int | None]] = [
         ("B=1    passive (ZeroTorque)", 1, args.single_duration, "none", None),
         ("B=1    PD (20) + cubic reference", 1, args.single_duration, "pd", None),
+        ("B=1    repetitive (32)-(33) + cubic", 1, args.single_duration, "rep", None),
         (f"B={b} passive, 1 thread", b, args.batch_duration, "none", 1),
         (f"B={b} PD + cubic ref., 1 thread", b, args.batch_duration, "pd", 1),
-        (f"B={b} passive, {default_threads} threads", b, args.batch_duration, "none", None),
-        (f"B={b} PD + cubic ref., {default_threads} thr.", b, args.batch_duration, "pd", None),
+        (f"B={b} passive, adaptive 1|{default_threads}", b, args.batch_duration, "none", None),
+        (f"B={b} PD + cubic, adaptive 1|{default_threads}", b, args.batch_duration, "pd", None),
     ]
     for label, batch, duration, kind, threads in cases:
         if batch == 1:
@@ -127,6 +133,9 @@ def main() -> None:
                 settings: SimSettings = settings) -> Trajectory:
             if kind == "none":
                 return simulate(plant, ZeroTorque(2), None, initial, settings)
+            if kind == "rep":
+                ctrl = RepetitiveController([5.0, 2.0], [25.0, 4.0], 5.0, 1.0, 1e-3, 1.3)
+                return simulate(plant, ctrl, reference, initial, settings)
             return simulate(plant, PassivityPD([5.0, 2.0], [25.0, 4.0]), reference, initial,
                             settings)
 
@@ -138,11 +147,14 @@ def main() -> None:
                                traj.v[:: max(1, traj.t.size // 2000)], args.repeat)
         else:
             rows = np.linspace(0, traj.t.size - 1, 20).astype(int)
-            floor = _batch_floor(robot, np.ascontiguousarray(traj.q[:, rows].transpose(1, 0, 2)),
-                                 np.ascontiguousarray(traj.v[:, rows].transpose(1, 0, 2)),
-                                 threads, args.repeat)
+            qs = np.ascontiguousarray(traj.q[:, rows].transpose(1, 0, 2))
+            vs = np.ascontiguousarray(traj.v[:, rows].transpose(1, 0, 2))
+            floor = min(_batch_floor(robot, qs, vs, th, args.repeat)
+                        for th in ((threads,) if threads is not None else (1, None)))
+        calls = traj.meta.get("threads_calls")
         print(f"{label:<36}{steps:>7}{per_step * 1e6:>11.2f}{floor * 1e6:>10.2f}"
-              f"{per_step / floor:>8.2f}{traj.n_impacts:>9}")
+              f"{per_step / floor:>8.2f}{traj.n_impacts:>9}"
+              + (f"   abaInParallel calls by threads: {calls}" if calls else ""))
     print("ABA µs = 4 pin.aba calls (B = 1) or 4 pin.abaInParallel calls over the batch, "
           "i.e. the dynamics floor of one RK4 step; ratio = µs/step / ABA µs.")
 

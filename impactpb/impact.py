@@ -437,8 +437,42 @@ class ImpactLaw:
     # ---------------------------------------------------------------------------------------
     # impact
 
-    def _contact(self, qb: FloatArray, check_contact: bool, what: str) -> _Contact:
-        f, nrm, jac, jn = self._geometry(qb)
+    def _one_state_terms(self, q: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Tip position (1, 3), Jacobian (1, 3, n) and mass matrix (1, n, n) of one state.
+
+        The Pinocchio calls of ``Robot.tip_position`` / ``tip_jacobian`` / ``mass_matrix``
+        (so the same numbers) on a private ``pin.Data``, without their argument handling:
+        the lean path of a single impact (the simulator applies the law at every impact).
+        """
+        robot = self._robot
+        model = robot.model
+        n = self._n
+        if len(self._scratch) < 2:
+            self._scratch.extend(model.createData() for _ in range(2 - len(self._scratch)))
+        data = self._scratch[1]
+        frame = int(robot.tip_frame_id)
+        pin.forwardKinematics(model, data, q)
+        x = np.array(pin.updateFramePlacement(model, data, frame).translation).reshape(1, 3)
+        jac = pin.computeFrameJacobian(model, data, q, frame, pin.LOCAL_WORLD_ALIGNED)
+        jac3 = np.array(jac[:3]).reshape(1, 3, n)
+        mass = np.array(pin.crba(model, data, q)).reshape(1, n, n)
+        rows, cols = robot._lower_triangle
+        mass[:, rows, cols] = mass[:, cols, rows]  # CRBA fills the upper triangle: mirror it
+        return x, jac3, mass
+
+    def _contact(
+        self, qb: FloatArray, check_contact: bool, what: str, lean: bool = False
+    ) -> _Contact:
+        mass_one: FloatArray | None = None
+        if lean:  # one state: same arithmetic, without the Robot methods' overhead
+            x1, jac1, mass_one = self._one_state_terms(qb[0])
+            f1, nrm1 = self._surface.distance_and_normal(x1)
+            f = np.asarray(f1, dtype=np.float64).reshape(-1)
+            nrm = np.asarray(nrm1, dtype=np.float64).reshape(-1, 3)
+            jac = jac1
+            jn = np.einsum("bi,bij->bj", nrm, jac)  # Jn = nᵀ J
+        else:
+            f, nrm, jac, jn = self._geometry(qb)
         batch = qb.shape[0]
         if check_contact:
             bad = np.flatnonzero(~(np.abs(f) <= self._tol))
@@ -461,9 +495,12 @@ class ImpactLaw:
                 f"normal n = {_fmt(nrm[b])} is orthogonal to every direction the tip can move "
                 f"in (|Jn| = {jn_norm[b]:.3e} m/rad), so no impulse can act along it"
             )
-        mass = np.asarray(self._robot.mass_matrix(qb), dtype=np.float64).reshape(
-            batch, self._n, self._n
-        )
+        if mass_one is not None:
+            mass = mass_one
+        else:
+            mass = np.asarray(self._robot.mass_matrix(qb), dtype=np.float64).reshape(
+                batch, self._n, self._n
+            )
         try:
             lower = np.asarray(np.linalg.cholesky(mass), dtype=np.float64)
         except np.linalg.LinAlgError as err:
@@ -524,7 +561,7 @@ class ImpactLaw:
         """
         qb, single = _states("q", q, self._n)
         vb = _like("v_pre", v_pre, qb.shape)
-        c = self._contact(qb, check_contact, "ImpactLaw.apply")
+        c = self._contact(qb, check_contact, "ImpactLaw.apply", lean=single)
         vn_pre = np.einsum("bi,bi->b", c.jn, vb)
         m_eff = 1.0 / c.jn_minv_jn
         impulse = np.where(vn_pre < 0.0, -(1.0 + self._e) * m_eff * vn_pre, 0.0)  # λ ≥ 0

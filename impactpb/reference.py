@@ -58,6 +58,10 @@ __all__ = [
 #: Negative phases down to this are evaluated on the cubic (event-time round-off) [s].
 PHASE_TOL = 1e-9
 
+#: Up to this many joints one phase is evaluated with Python floats (faster than numpy
+#: calls on a few numbers; bitwise the same result).
+SCALAR_HORNER_MAX_JOINTS = 4
+
 #: Largest |f| of an impact point accepted as "on the surface" [m].
 CONTACT_TOL = 1e-6
 
@@ -166,28 +170,73 @@ class CubicImpactReference:
         self.v_pre = _frozen(b)
         c = np.stack([q0, a, -(2.0 * a + b) / td, (a + b) / td**2])
         self.coefficients = _frozen(c)
-        # Horner coefficients of q, q̇, q̈, and the (4, 3n) block of the scalar path:
-        # [q, q̇, q̈] = [1, s, s², s³] @ M.
-        self._c = c
-        self._dc = np.stack([c[1], 2.0 * c[2], 3.0 * c[3]])
-        self._ddc = np.stack([2.0 * c[2], 6.0 * c[3]])
+        # Stacked Horner coefficients of [q | q̇ | q̈] (3n,): out = H0 + s (H1 + s (H2 + s H3))
+        # with the q̇, q̈ parts of the higher rows zero. Every element of a batch is the same
+        # sequence of float operations on its own phase, so a batch row equals the single
+        # evaluation at that phase bit for bit (row-independent, no matrix product).
         zeros = np.zeros(n)
-        self._block = np.concatenate(
-            [c, np.stack([self._dc[0], self._dc[1], self._dc[2], zeros]),
-             np.stack([self._ddc[0], self._ddc[1], zeros, zeros])],
-            axis=1,
+        dc = (c[1], 2.0 * c[2], 3.0 * c[3])
+        ddc = (2.0 * c[2], 6.0 * c[3])
+        self._h = tuple(
+            np.concatenate(parts)
+            for parts in (
+                (c[0], dc[0], ddc[0]),
+                (c[1], dc[1], ddc[1]),
+                (c[2], dc[2], zeros),
+                (c[3], zeros, zeros),
+            )
         )
-        self._powers = np.arange(4.0)
-        self._q_end = self._cubic(np.array([self.duration]))[0][0]
+        self._hc = tuple(h[:, None].copy() for h in self._h)  # (3n, 1) columns, batches
+        #: per element (c0, c1, c2, c3) as floats, for the scalar path of small arms
+        self._rows: list[tuple[float, ...]] | None = None
+        if n <= SCALAR_HORNER_MAX_JOINTS:
+            self._rows = list(zip(*(h.tolist() for h in self._h), strict=True))
+        self._end = self._stacked(self.duration)
+        self._end[n:] = 0.0  # held beyond Td + Ts: q_r(Td + Ts), zero q̇_r and q̈_r
+        self._end.setflags(write=False)
 
-    def _cubic(self, s: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """The cubic (no hold) at phases ``s`` ``(M,)``; each output ``(M, n)``."""
-        c, dc, ddc = self._c, self._dc, self._ddc
-        x = s[:, None]
-        q = c[0] + x * (c[1] + x * (c[2] + x * c[3]))
-        v = dc[0] + x * (dc[1] + x * dc[2])
-        a = ddc[0] + x * ddc[1]
-        return q, v, a
+    def _stacked(self, x: float, out: FloatArray | None = None) -> FloatArray:
+        """``[q_r | q̇_r | q̈_r]`` (3n,) of the cubic (no hold) at the phase ``x``.
+
+        Into ``out`` (3n,) when given, else a new array.
+        """
+        rows = self._rows
+        if rows is not None:
+            # few joints: Python float arithmetic beats six numpy calls; the same IEEE
+            # operations in the same order, so the same numbers as the numpy path
+            values = [((c3 * x + c2) * x + c1) * x + c0 for c0, c1, c2, c3 in rows]
+            if out is None:
+                return np.array(values)
+            out[:] = values
+            return out
+        h0, h1, h2, h3 = self._h
+        res = np.multiply(h3, x, out=out)
+        res += h2
+        res *= x
+        res += h1
+        res *= x
+        res += h0
+        return res
+
+    def evaluate_stacked(self, s: float, out: FloatArray | None = None) -> FloatArray:
+        """``[q_r | q̇_r | q̈_r]`` (3n,) at one phase ``s`` [s] (the simulator's lean path).
+
+        The numbers of :meth:`evaluate` (bitwise), without its argument checks: ``s``
+        must be a float ``>= −PHASE_TOL``.
+
+        Args:
+            s: Phase [s].
+            out: Optional (3n,) float64 array that receives the result.
+
+        Returns:
+            ``out``, or a new array.
+        """
+        if s > self.duration:
+            if out is None:
+                return self._end.copy()
+            out[:] = self._end
+            return out
+        return self._stacked(s, out)
 
     def evaluate(self, s: float | ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Reference position, velocity and acceleration at phase(s) ``s``.
@@ -197,21 +246,19 @@ class CubicImpactReference:
                 array ``(B,)`` (outputs ``(B, n)``).
 
         Returns:
-            ``(q_r [rad], q̇_r [rad/s], q̈_r [rad/s²])``, new arrays.
+            ``(q_r [rad], q̇_r [rad/s], q̈_r [rad/s²])``, new arrays (views of one new
+            ``(…, 3n)`` array). A batch row is bitwise the evaluation at its phase alone.
 
         Raises:
             ConfigError: If a phase is NaN or below ``−PHASE_TOL``, or ``s`` has more
                 than one dimension.
         """
+        n = self.n
         if isinstance(s, (float, int)) and not isinstance(s, bool):
             x = float(s)
             if not x >= -PHASE_TOL:
                 raise ConfigError("s", f"expected a phase >= 0 [s], got {x!r}")
-            if x > self.duration:
-                return self._q_end.copy(), np.zeros(self.n), np.zeros(self.n)
-            x2 = x * x
-            out = np.array((1.0, x, x2, x2 * x)) @ self._block
-            n = self.n
+            out = self._end.copy() if x > self.duration else self._stacked(x)
             return out[:n], out[n : 2 * n], out[2 * n :]
         arr = np.asarray(s, dtype=np.float64)
         if arr.ndim != 1:
@@ -219,7 +266,7 @@ class CubicImpactReference:
                 return self.evaluate(float(arr))
             raise ConfigError("s", f"expected a float or an array (B,) of phases, got "
                                    f"shape {arr.shape}")
-        if arr.shape[0] == 1:  # the simulator's single robot: the scalar path
+        if arr.shape[0] == 1:  # the simulator's single robot: the scalar path, (1, n) views
             q1, v1, a1 = self.evaluate(float(arr[0]))
             return q1[None, :], v1[None, :], a1[None, :]
         if arr.size == 0:
@@ -229,15 +276,19 @@ class CubicImpactReference:
             bad = arr[~(arr >= -PHASE_TOL)][0]
             raise ConfigError("s", f"expected phases >= 0 [s], got {bad!r}")
         beyond = arr > self.duration
-        held = bool(beyond.any())
-        phase = np.minimum(arr, self.duration) if held else arr
-        out = (phase[:, None] ** self._powers) @ self._block  # (B, 3n): [q, q̇, q̈]
-        n = self.n
-        q, v, a = out[:, :n], out[:, n : 2 * n], out[:, 2 * n :]
-        if held:
-            v[beyond] = 0.0
-            a[beyond] = 0.0
-        return q, v, a
+        # computed as (3n, B), the batch axis innermost (twice as fast as (B, 3n) with its
+        # short broadcast rows); the outputs are (B, n) views of its transpose
+        h0, h1, h2, h3 = self._hc
+        out = h3 * arr
+        out += h2
+        out *= arr
+        out += h1
+        out *= arr
+        out += h0
+        if beyond.any():
+            out[:, beyond] = self._end[:, None]
+        t = out.T
+        return t[:, :n], t[:, n : 2 * n], t[:, 2 * n :]
 
     def __repr__(self) -> str:
         return (

@@ -78,6 +78,32 @@ def _frozen(array: ArrayLike) -> FloatArray:
     return out
 
 
+def usable_cores() -> int:
+    """Cores this process may run on (its CPU affinity), at least 1."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def default_threads(batch_size: int) -> int:
+    """Default thread count of ``pin.abaInParallel`` for a batch of ``batch_size`` robots.
+
+    1 below 256 robots (the threads' start-up costs more than they save), else every
+    usable core, at most one thread per 128 robots. On a shared machine all cores can be
+    much slower than one (each call waits for its slowest thread, and a thread descheduled
+    by another process stalls it: measured on a loaded 2-core machine, 2-link, B = 1024,
+    1 thread 1.7 µs per robot-step, 2 threads 30 µs; on the same machine idle, 2 threads
+    1.0 µs). The simulator therefore adapts between 1 thread and this count at run time
+    when ``SimSettings.threads`` is None (:class:`impactpb.sim.integrate.ThreadTuner`);
+    the results do not depend on the thread count (each robot's ABA is computed alone).
+    """
+    cores = usable_cores()
+    if batch_size < 256 or cores <= 1:
+        return 1
+    return max(1, min(cores, batch_size // 128))
+
+
 class Robot:
     """A fixed-base arm with a tip frame (see the module docstring).
 
@@ -516,8 +542,9 @@ class Robot:
 
         Args:
             batch_size: Number of robots B in the batch.
-            threads: Threads; None uses 1 below 256 robots, else up to ``os.cpu_count()``
-                (at most one thread per 128 robots). Never more than ``batch_size``.
+            threads: Threads; None picks :func:`default_threads` (1 below 256 robots,
+                else the usable cores, at most one thread per 128 robots). Never more
+                than ``batch_size``.
 
         Returns:
             The pool (cached per thread count, so per batch size with ``threads=None``).
@@ -528,8 +555,7 @@ class Robot:
         if not isinstance(batch_size, (int, np.integer)) or batch_size < 1:
             raise InputError(f"batch_size: expected a positive integer, got {batch_size!r}")
         if threads is None:
-            cpus = os.cpu_count() or 1
-            count = 1 if batch_size < 256 else max(1, min(cpus, batch_size // 128))
+            count = default_threads(int(batch_size))
         elif isinstance(threads, (int, np.integer)) and threads >= 1:
             count = int(threads)
         else:

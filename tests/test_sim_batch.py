@@ -96,11 +96,12 @@ def test_batch_of_eight_equals_eight_single_runs(
 class _RowwiseReference:
     """A reference whose rows are computed one at a time (B-independent arithmetic).
 
-    ``CubicImpactReference`` evaluates a batch with a matrix product and one phase with a
-    scalar path: the results differ in the last bit. A slow landing (mm/s) turns such a
-    1e-16 m difference into one 4.5e-13 s step of the canonical event-time grid, which is
-    a legitimate 1e-12-level difference. With B-independent inputs the batch must be
+    A user reference may evaluate a batch with other arithmetic than one phase (a matrix
+    product): the results can differ in the last bit, and a slow landing (mm/s) turns such
+    a 1e-16 m difference into one 4.5e-13 s step of the canonical event-time grid, a
+    legitimate 1e-12-level difference. With B-independent inputs the batch must be
     *bitwise* identical to the single runs, which this wrapper lets the test require.
+    (``CubicImpactReference`` itself is now row-independent: see test_sim_lean_paths.)
     """
 
     def __init__(self, reference: CubicImpactReference) -> None:

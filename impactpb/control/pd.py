@@ -56,6 +56,13 @@ class PassivityPD:
         self.n = infer_joint_count({"kv": kv, "kp": kp}, n, prefix)
         self.kv: Gain = validate_gain(kv, "kv", self.n, prefix)
         self.kp: Gain = validate_gain(kp, "kp", self.n, prefix)
+        # −K (diagonal gains): −(K_v Δq̇ + K_p Δq) = (−K_v) Δq̇ + (−K_p) Δq exactly in IEEE
+        # arithmetic (negation is exact, a + b = b + a), two operations fewer per call; as
+        # (1, n) rows, which numpy applies to a (1, n) state without its (slower)
+        # broadcasting loop
+        self._neg: tuple[FloatArray, FloatArray] | None = None
+        if self.kv.diagonal is not None and self.kp.diagonal is not None:
+            self._neg = (-self.kv.diagonal[None, :], -self.kp.diagonal[None, :])
 
     def reset(self, batch_size: int) -> None:
         """Nothing to forget (stateless); checks ``batch_size``."""
@@ -85,7 +92,62 @@ class PassivityPD:
             ConfigError: If the shapes do not match.
         """
         _, q_a, v_a, qd_a, vd_a = check_state_arrays(self.n, s, q, v, q_d, v_d)
-        return self.feedback(q_a - qd_a, v_a - vd_a)
+        return self.torque_unchecked(s, q_a, v_a, qd_a, vd_a)
+
+    def torque_unchecked(
+        self,
+        s: FloatArray,
+        q: FloatArray,
+        v: FloatArray,
+        q_d: FloatArray,
+        v_d: FloatArray,
+        out: FloatArray | None = None,
+    ) -> FloatArray:
+        """:meth:`torque` without the argument checks (the simulator's per-tick call).
+
+        The caller guarantees float64 arrays of the shapes of :meth:`torque` (the
+        simulator does; see :data:`impactpb.control.base.UNCHECKED_TORQUE`). Same numbers
+        as :meth:`torque`, bit for bit.
+
+        Args:
+            s: Phases ``(B,)`` [s] (unused).
+            q: Joint positions ``(B, n)`` [rad].
+            v: Joint velocities ``(B, n)`` [rad/s].
+            q_d: Desired positions ``(B, n)`` [rad].
+            v_d: Desired velocities ``(B, n)`` [rad/s].
+            out: Optional ``(B, n)`` array that receives ``τ`` (not aliasing the inputs).
+
+        Returns:
+            ``τ`` ``(B, n)`` [N·m] (``out`` when given).
+        """
+        neg = self._neg
+        if neg is None:
+            tau_full = self.feedback(q - q_d, v - v_d)
+            if out is None:
+                return tau_full
+            out[...] = tau_full
+            return out
+        tau = np.subtract(v, v_d, out=out)
+        tau *= neg[0]
+        dq = np.subtract(q, q_d)
+        dq *= neg[1]
+        tau += dq
+        return tau
+
+    def feedback_unchecked(
+        self, dq: FloatArray, dv: FloatArray, out: FloatArray | None = None
+    ) -> FloatArray:
+        """:meth:`feedback` for float64 arrays (bitwise the same), into ``out`` if given."""
+        neg = self._neg
+        if neg is None:
+            tau_full = self.feedback(dq, dv)
+            if out is None:
+                return tau_full
+            out[...] = tau_full
+            return out
+        tau = np.multiply(dv, neg[0], out=out)
+        tau += np.multiply(dq, neg[1])
+        return tau
 
     def feedback(self, dq: FloatArray, dv: FloatArray) -> FloatArray:
         """``−K_v Δq̇ − K_p Δq`` for errors of shape ``(..., n)`` (eq. (20)).

@@ -150,6 +150,8 @@ class CycleMemory:
         self._last = np.full(b, -1, dtype=np.intp)
         self._rows = np.arange(b)
         self._history: list[list[float]] = [[] for _ in range(b)]
+        # row views of a single robot's arrays (the lean path of RepetitiveController)
+        self._one = (self._memory[0], self._record[0], self._record_phase[0], self._recorded[0])
 
     @property
     def phase_grid(self) -> FloatArray:
@@ -225,6 +227,35 @@ class CycleMemory:
             k_int = np.where(valid, k, 0).astype(np.intp)
             self._last = np.where(valid, k_int, -1)
         return k_int, valid
+
+    def locate_one(self, s: float) -> int:
+        """:meth:`locate` for a batch of one robot and a float phase (the lean path).
+
+        Same rule and the same float operations (Python's ``round`` is numpy's ``rint``:
+        round half to even), so the index equals that of :meth:`locate` bit for bit.
+
+        Args:
+            s: Phase [s].
+
+        Returns:
+            The grid index, or -1 when the phase is not on the stored range.
+        """
+        anchor = self._anchor
+        dt = self.dt
+        if not (math.isfinite(s) and s <= self.horizon):
+            if math.isnan(float(anchor[0])) and math.isfinite(s):
+                anchor[0] = s - round(s / dt) * dt
+            self._last[0] = -1
+            return -1
+        a = float(anchor[0])
+        if a != a:
+            a = s - round(s / dt) * dt
+            anchor[0] = a
+        k = round((s - a) / dt)
+        if not 0 <= k < self.size:
+            k = -1
+        self._last[0] = k
+        return k
 
     # -------------------------------------------------------------- read/write
     def read(self, k: NDArray[np.intp], valid: NDArray[np.bool_]) -> FloatArray:
@@ -406,13 +437,61 @@ class RepetitiveController:
         s_a, q_a, v_a, qd_a, vd_a = check_state_arrays(
             self.n, s, q, v, q_d, v_d, mem.batch_size
         )
-        dq = q_a - qd_a
-        dv = v_a - vd_a
-        k, valid = mem.locate(s_a)
+        return self.torque_unchecked(s_a, q_a, v_a, qd_a, vd_a)
+
+    def torque_unchecked(
+        self,
+        s: FloatArray,
+        q: FloatArray,
+        v: FloatArray,
+        q_d: FloatArray,
+        v_d: FloatArray,
+        out: FloatArray | None = None,
+    ) -> FloatArray:
+        """:meth:`torque` without the argument checks (the simulator's per-tick call).
+
+        The caller guarantees float64 arrays of the shapes of :meth:`torque` with ``B``
+        the size given to :meth:`reset` (see :data:`impactpb.control.base.UNCHECKED_TORQUE`).
+        A batch of one takes a scalar path through the memory; the numbers are those of
+        the batched path, bit for bit.
+
+        Args:
+            s: Phases ``(B,)`` [s].
+            q: Joint positions ``(B, n)`` [rad].
+            v: Joint velocities ``(B, n)`` [rad/s].
+            q_d: Desired positions ``(B, n)`` [rad].
+            v_d: Desired velocities ``(B, n)`` [rad/s].
+            out: Optional ``(B, n)`` array that receives ``τ`` (not aliasing the inputs).
+
+        Returns:
+            ``τ`` ``(B, n)`` [N·m] (``out`` when given).
+        """
+        mem = self.cycle_memory
+        dq = np.subtract(q, q_d)
+        dv = np.subtract(v, v_d)
+        if mem.batch_size == 1:
+            s0 = float(s[0])
+            k1 = mem.locate_one(s0)
+            tau = self._pd.feedback_unchecked(dq, dv, out)  # eq. (32)
+            if k1 < 0:
+                tau += 0.0  # u_i = 0 off the grid (the batched path adds a zero row)
+                return tau
+            memory, record, record_phase, recorded = mem._one
+            row = tau[0]
+            row += memory[k1]  # u_i(s), eq. (33)
+            # w_i(s) = u_i(s) − β(Δq̇ + αΔq)(s), eq. (33); the memory stores the increment
+            inc = np.multiply(dq[0], self.alpha, out=record[k1])
+            inc += dv[0]
+            inc *= -self.beta
+            record_phase[k1] = s0
+            recorded[k1] = True
+            return tau
+        k, valid = mem.locate(s)
         u = mem.read(k, valid)  # u_i(s), eq. (33)
-        tau = self._pd.feedback(dq, dv) + u  # eq. (32)
+        tau = self._pd.feedback_unchecked(dq, dv, out)
+        tau += u  # eq. (32)
         # w_i(s) = u_i(s) − β(Δq̇ + αΔq)(s), eq. (33); the memory stores the increment
-        mem.record(s_a, k, valid, -self.beta * (dv + self.alpha * dq))
+        mem.record(s, k, valid, -self.beta * (dv + self.alpha * dq))
         return tau
 
     def end_cycle(self, robots: NDArray[np.integer[Any]], cycle_time: FloatArray) -> None:

@@ -12,9 +12,12 @@
 #include <Python.h>
 
 #include <pinocchio/algorithm/aba.hpp>
+#include <pinocchio/algorithm/frames.hpp>
+#include <pinocchio/algorithm/kinematics.hpp>
 #include <pinocchio/multibody.hpp>
 #include <pinocchio/serialization.hpp>
 
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -30,6 +33,9 @@ struct Stepper {
   pinocchio::Data data;
   int n = 0;
   bool damped = false;
+  long frame = -1;       // tip frame of gap(); -1: not set
+  bool plane = false;    // gap() also evaluates the plane n . x + c
+  double pn[4] = {0.0, 0.0, 0.0, 0.0};
   Vec damping, tau_eff, x2, x3, x4, k1, k2, k3, k4, w;
 
   explicit Stepper(const std::string& serialized) {
@@ -79,6 +85,33 @@ struct Stepper {
     }
     if (a1_out != nullptr)
       for (int i = 0; i < n; ++i) a1_out[i] = k1[n + i];
+  }
+
+  // Tip position and LOCAL_WORLD_ALIGNED linear velocity at x = [q | q̇] into out[0:6]:
+  // the calls of impactpb.sim.kinematics.TipGap (forwardKinematics, updateFramePlacement,
+  // getFrameVelocity), so the numbers are the same. With a plane, (f, ḟ) in the operation
+  // order of TipGap's float arithmetic: n0 x0 + n1 x1 + n2 x2 + c and n0 y0 + n1 y1 + n2 y2.
+  void gap(const double* x, double* out, double& f, double& fd) {
+    CMap q(x, n), v(x + n, n);
+    const auto fid = static_cast<pinocchio::FrameIndex>(frame);
+    pinocchio::forwardKinematics(model, data, q, v);
+    const auto& p = pinocchio::updateFramePlacement(model, data, fid).translation();
+    const pinocchio::Motion vel =
+        pinocchio::getFrameVelocity(model, data, fid, pinocchio::LOCAL_WORLD_ALIGNED);
+    const auto& lin = vel.linear();
+    for (int i = 0; i < 3; ++i) {
+      out[i] = p[i];
+      out[3 + i] = lin[i];
+    }
+    if (plane) {
+      double a = pn[0] * out[0];
+      a = a + pn[1] * out[1];
+      a = a + pn[2] * out[2];
+      f = a + pn[3];
+      double b = pn[0] * out[3];
+      b = b + pn[1] * out[4];
+      fd = b + pn[2] * out[5];
+    }
   }
 };
 
@@ -151,11 +184,97 @@ PyObject* step(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
   Py_RETURN_NONE;
 }
 
+// set_tip(capsule, frame_id, plane) with plane None or a tuple (n0, n1, n2, c)
+PyObject* set_tip(PyObject*, PyObject* args) {
+  PyObject* cap = nullptr;
+  long frame = -1;
+  PyObject* plane = nullptr;
+  if (!PyArg_ParseTuple(args, "OlO", &cap, &frame, &plane)) return nullptr;
+  Stepper* s = unwrap(cap);
+  if (s == nullptr) return nullptr;
+  if (frame < 0 || frame >= static_cast<long>(s->model.nframes)) {
+    PyErr_SetString(PyExc_ValueError, "frame index out of range");
+    return nullptr;
+  }
+  s->frame = frame;
+  s->plane = false;
+  if (plane != Py_None) {
+    if (!PyArg_ParseTuple(plane, "dddd", &s->pn[0], &s->pn[1], &s->pn[2], &s->pn[3]))
+      return nullptr;
+    s->plane = true;
+  }
+  Py_RETURN_NONE;
+}
+
+// The result of gap()/step_gap(): (f, ḟ) with a plane, else None (the tip is in out).
+PyObject* gap_result(Stepper* s, double f, double fd) {
+  if (!s->plane) Py_RETURN_NONE;
+  return Py_BuildValue("(dd)", f, fd);
+}
+
+// gap(capsule, x_address, out_address) -> (f, ḟ) | None
+PyObject* gap(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 3) {
+    PyErr_SetString(PyExc_TypeError, "gap expects 3 arguments");
+    return nullptr;
+  }
+  Stepper* s = unwrap(args[0]);
+  if (s == nullptr) return nullptr;
+  if (s->frame < 0) {
+    PyErr_SetString(PyExc_RuntimeError, "set_tip was not called");
+    return nullptr;
+  }
+  auto* x = static_cast<const double*>(PyLong_AsVoidPtr(args[1]));
+  auto* out = static_cast<double*>(PyLong_AsVoidPtr(args[2]));
+  if (PyErr_Occurred()) return nullptr;
+  double f = 0.0, fd = 0.0;
+  s->gap(x, out, f, fd);
+  return gap_result(s, f, fd);
+}
+
+// step_gap(capsule, x0, tau, h, x1, a1_or_0, out) -> (f, ḟ, max |q̇|): step() then gap(x1);
+// without a plane f = ḟ = NaN and the caller evaluates its surface at the tip in out.
+PyObject* step_gap(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 7) {
+    PyErr_SetString(PyExc_TypeError, "step_gap expects 7 arguments");
+    return nullptr;
+  }
+  Stepper* s = unwrap(args[0]);
+  if (s == nullptr) return nullptr;
+  if (s->frame < 0) {
+    PyErr_SetString(PyExc_RuntimeError, "set_tip was not called");
+    return nullptr;
+  }
+  auto* x0 = static_cast<const double*>(PyLong_AsVoidPtr(args[1]));
+  auto* tau = static_cast<const double*>(PyLong_AsVoidPtr(args[2]));
+  const double h = PyFloat_AsDouble(args[3]);
+  auto* x1 = static_cast<double*>(PyLong_AsVoidPtr(args[4]));
+  auto* a1 = static_cast<double*>(PyLong_AsVoidPtr(args[5]));
+  auto* out = static_cast<double*>(PyLong_AsVoidPtr(args[6]));
+  if (PyErr_Occurred()) return nullptr;
+  s->step(x0, tau, h, x1, a1);
+  double f = std::nan(""), fd = std::nan("");
+  s->gap(x1, out, f, fd);
+  // largest |q̇_i| of the end state, NaN if any q̇_i is NaN (the divergence test)
+  double vmax = 0.0;
+  for (int i = 0; i < s->n; ++i) {
+    const double a = std::fabs(x1[s->n + i]);
+    if (!(a <= vmax)) vmax = a;  // a NaN sticks: NaN <= x is false
+    if (std::isnan(vmax)) break;
+  }
+  return Py_BuildValue("(ddd)", f, fd, vmax);
+}
+
 PyMethodDef kMethods[] = {
     {"create", create, METH_VARARGS, "create(serialized_model: bytes) -> stepper"},
     {"set_damping", set_damping, METH_VARARGS, "set_damping(stepper, damping) -> None"},
     {"step", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)(void)>(step)),
      METH_FASTCALL, "step(stepper, x0, tau, h, x1, a1) -> None (buffer addresses)"},
+    {"set_tip", set_tip, METH_VARARGS, "set_tip(stepper, frame, plane | None) -> None"},
+    {"gap", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)(void)>(gap)),
+     METH_FASTCALL, "gap(stepper, x, out) -> (f, fdot) | None (tip pos/vel in out)"},
+    {"step_gap", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)(void)>(step_gap)),
+     METH_FASTCALL, "step_gap(stepper, x0, tau, h, x1, a1, out) -> (f, fdot, max |v|)"},
     {nullptr, nullptr, 0, nullptr}};
 
 PyModuleDef kModule = {PyModuleDef_HEAD_INIT, "_native", "Native RK4 step (Pinocchio ABA).",

@@ -45,6 +45,8 @@ from impactpb.sim.events import (
 )
 from impactpb.sim.integrate import RK4, SingleRK4, StateBuffer
 from impactpb.sim.kinematics import TipGap
+from impactpb.sim.native import NativeRK4
+from impactpb.sim.native import available as native_available
 from impactpb.sim.plant import Plant
 from impactpb.sim.settings import SimSettings
 
@@ -119,7 +121,16 @@ class HybridStepper:
         self.law = plant.impact_law
         self.settings = settings
         self.sink = sink
-        self.free = SingleRK4(robot)
+        # the free step of event location: the native back end when built (bitwise the
+        # numpy SingleRK4, and its fused step + tip gap), so a single run, whose free
+        # flight uses the same back end, and a batch re-integrate with the same numbers
+        self.native: NativeRK4 | None = None
+        self.free: SingleRK4 | NativeRK4
+        if native_available():
+            self.native = NativeRK4(robot, plant.surface)
+            self.free = self.native
+        else:
+            self.free = SingleRK4(robot)
         self.contact = ContactDynamics(robot, plant.surface)
         self.constrained = RK4((n,), self.contact)
         self.gap = TipGap(robot, plant.surface)
@@ -282,9 +293,17 @@ class HybridStepper:
 
     def _sampler(self, b: StateBuffer, tau: FloatArray) -> GapFn:
         """``g(tau) -> (f, ḟ)`` at the end of one free RK4 step of length ``tau`` from ``b``."""
+        out = self._s
+        nat = self.native
+        if nat is not None:
+            step_gap = nat.step_gap
+
+            def g_native(length: float) -> tuple[float, float]:
+                return step_gap(b, tau, length, out)
+
+            return g_native
         step = self.free.step
         gap = self.gap
-        out = self._s
 
         def g(length: float) -> tuple[float, float]:
             step(b, tau, length, out)

@@ -19,6 +19,8 @@ bitwise.
 
 from __future__ import annotations
 
+import math
+from time import perf_counter
 from typing import Protocol
 
 import numpy as np
@@ -27,7 +29,15 @@ from numpy.typing import NDArray
 
 from impactpb.robot import Robot
 
-__all__ = ["RK4", "Acceleration", "BatchFreeDynamics", "FreeDynamics", "SingleRK4", "StateBuffer"]
+__all__ = [
+    "RK4",
+    "Acceleration",
+    "BatchFreeDynamics",
+    "FreeDynamics",
+    "SingleRK4",
+    "StateBuffer",
+    "ThreadTuner",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -259,21 +269,92 @@ class FreeDynamics:
         return out
 
 
+class ThreadTuner:
+    """Chooses 1 thread or ``most`` threads for each ``pin.abaInParallel`` call, by timing.
+
+    On a shared machine a multi-threaded call can be many times slower than one thread (it
+    waits for its slowest thread; see :func:`impactpb.robot.default_threads`), and load
+    changes during a run. The tuner times every call (``perf_counter``, ~0.1 µs against
+    hundreds of µs), tries both options at the start, then every ``interval`` calls runs
+    :attr:`PROBE` calls with the other option and switches when their mean time is below
+    ``SWITCH`` times the mean of the latest :attr:`PROBE` calls of the current one. The
+    interval doubles after each probe that does not switch (up to :attr:`MAX_INTERVAL`),
+    so a persistently slower option costs at most ~PROBE / interval of the run.
+
+    Args:
+        most: The multi-threaded option (> 1).
+
+    Attributes:
+        current: Threads of the next call.
+        calls: Calls made with each option.
+        switches: How many times the choice changed.
+    """
+
+    PROBE = 4
+    FIRST_INTERVAL = 64
+    MAX_INTERVAL = 4096
+    SWITCH = 0.9
+
+    __slots__ = ("options", "choice", "current", "interval", "left", "probing", "cur", "alt",
+                 "calls", "switches")
+
+    def __init__(self, most: int) -> None:
+        self.options = (int(most), 1)
+        self.choice = 0
+        self.current = self.options[0]
+        self.interval = self.FIRST_INTERVAL
+        self.left = self.PROBE + 1  # the first call (thread start-up) is not counted
+        self.probing = 0
+        self.cur: list[float] = []
+        self.alt: list[float] = []
+        self.calls = {self.options[0]: 0, 1: 0}
+        self.switches = 0
+
+    def record(self, seconds: float) -> None:
+        """Account one call of :attr:`current` threads that took ``seconds``."""
+        self.calls[self.current] += 1
+        if self.probing:
+            self.alt.append(seconds)
+            self.probing -= 1
+            if self.probing == 0:
+                mean_alt = sum(self.alt) / len(self.alt)
+                mean_cur = sum(self.cur) / len(self.cur) if self.cur else math.inf
+                if mean_alt < self.SWITCH * mean_cur:
+                    self.choice = 1 - self.choice
+                    self.switches += 1
+                    self.interval = self.FIRST_INTERVAL
+                else:
+                    self.interval = min(2 * self.interval, self.MAX_INTERVAL)
+                self.current = self.options[self.choice]
+                self.left = self.interval
+                self.cur = []
+            return
+        self.left -= 1
+        if self.left < self.PROBE:
+            self.cur.append(seconds)
+        if self.left <= 0:
+            self.probing = self.PROBE
+            self.alt = []
+            self.current = self.options[1 - self.choice]
+
+
 class BatchFreeDynamics:
     """Free dynamics of a batch through ``pin.abaInParallel`` (eq. (3)).
 
     Args:
         robot: The robot.
         batch_size: Number of robots B.
-        threads: Threads (None: the robot's default for this batch size).
+        threads: Threads (None: the robot's default for this batch size, adapted at run
+            time between 1 and that count by a :class:`ThreadTuner` when it is > 1).
     """
 
-    __slots__ = ("pool", "threads", "damping", "_damped", "_acc", "_tmp")
+    __slots__ = ("pool", "threads", "tuner", "damping", "_damped", "_acc", "_tmp")
 
     def __init__(self, robot: Robot, batch_size: int, threads: int | None) -> None:
         pool = robot.batch_pool(batch_size, threads)
         self.pool = pool.pool
         self.threads = int(pool.threads)
+        self.tuner = ThreadTuner(self.threads) if threads is None and self.threads > 1 else None
         self.damping = np.array(robot.damping, dtype=np.float64)
         self._damped = bool(np.any(self.damping != 0.0))
         self._acc = np.empty((4, batch_size, robot.n))
@@ -287,5 +368,11 @@ class BatchFreeDynamics:
             np.subtract(tau, tmp, out=tmp)
             tau = tmp
         out = self._acc[stage]
-        pin.abaInParallel(self.threads, self.pool, q.T, v.T, tau.T, out.T)
+        tuner = self.tuner
+        if tuner is None:
+            pin.abaInParallel(self.threads, self.pool, q.T, v.T, tau.T, out.T)
+            return out
+        start = perf_counter()
+        pin.abaInParallel(tuner.current, self.pool, q.T, v.T, tau.T, out.T)
+        tuner.record(perf_counter() - start)
         return out

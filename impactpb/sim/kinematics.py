@@ -17,7 +17,9 @@ with the next torque, i.e. after the controller has been sampled at that state, 
 event decision for the current step must come first (the controller must never see a state
 that the event handling then replaces: ``RepetitiveController.torque`` records what it
 sees). ``pin.forwardKinematics`` with velocities costs 0.2 µs on the 2-link arm; the whole
-:class:`TipGap` call about 1.5 µs.
+:class:`TipGap` call about 1.5 µs. The single-robot hot path gets the same numbers from the
+native back end (:meth:`impactpb.sim.native.NativeRK4.step_gap`: the same Pinocchio calls
+and plane arithmetic in C++, right after the step, tested bitwise equal).
 
 They agree with ``Robot.tip_position`` / ``Robot.tip_velocity`` and the surface's
 ``distance_and_normal`` to round-off (tested); the per-robot event location always uses
@@ -34,11 +36,24 @@ from numpy.typing import NDArray
 from impactpb.robot import Robot
 from impactpb.surfaces import Plane, Surface
 
-__all__ = ["BatchTipGap", "TipGap"]
+__all__ = ["BatchTipGap", "TipGap", "plane_coefficients"]
 
 FloatArray = NDArray[np.float64]
 
 _LWA = pin.LOCAL_WORLD_ALIGNED
+
+
+def plane_coefficients(surface: Surface) -> tuple[float, float, float, float] | None:
+    """``(n0, n1, n2, c)`` with ``f(x) = n·x + c`` for a :class:`Plane`, else None.
+
+    Shared by :class:`TipGap` and the native back end, so both evaluate a plane with the
+    same numbers in the same order.
+    """
+    if not isinstance(surface, Plane):
+        return None
+    n = np.asarray(surface.normal_vector, dtype=np.float64)
+    c = -float(n @ np.asarray(surface.point, dtype=np.float64))
+    return (float(n[0]), float(n[1]), float(n[2]), c)
 
 
 class TipGap:
@@ -56,11 +71,7 @@ class TipGap:
         self.data = robot.model.createData()
         self.frame = int(robot.tip_frame_id)
         self.surface = surface
-        self._plane: tuple[float, float, float, float] | None = None
-        if isinstance(surface, Plane):
-            n = np.asarray(surface.normal_vector, dtype=np.float64)
-            c = -float(n @ np.asarray(surface.point, dtype=np.float64))
-            self._plane = (float(n[0]), float(n[1]), float(n[2]), c)
+        self._plane = plane_coefficients(surface)
 
     def __call__(self, q: FloatArray, v: FloatArray) -> tuple[float, float]:
         """Signed distance [m] and its rate [m/s] at ``q`` (n,) [rad], ``v`` (n,) [rad/s]."""

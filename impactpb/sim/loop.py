@@ -11,11 +11,18 @@
 * sustained contact with release (see :mod:`~.hybrid` and :mod:`~.contact`).
 
 Array convention: the state is ``(B, n)``. A single robot (``InitialState`` given as
-``(n,)``) runs the lean path — ``pin.aba`` on one ``(n,)`` state; a batch runs one
-vectorised RK4 step through ``pin.abaInParallel`` for all robots and hands only the robots
+``(n,)``) runs the lean path: one call of the native back end per step
+(:class:`~impactpb.sim.native.NativeRK4`: the RK4 step, the tip gap ``(f, ḟ)`` and the
+largest joint speed, in C++; the numpy :class:`~.integrate.SingleRK4` and
+:class:`~.kinematics.TipGap` when it is not built, same numbers), the reference's
+``evaluate_stacked`` and the controller's ``torque_unchecked``
+(:data:`~impactpb.control.base.UNCHECKED_TORQUE`) when they have them, one divergence test
+on numbers the step already returned; ``Trajectory.meta["rk4_backend"]`` says which back
+end ran. A batch runs one vectorised RK4 step through ``pin.abaInParallel`` for all robots
+(threads adapted at run time, :class:`~.integrate.ThreadTuner`) and hands only the robots
 that may have an event in that step to the per-robot hybrid stepper (no Python loop over
-the other robots). Both paths use the same arithmetic for a given robot, so a batch
-reproduces single runs to round-off.
+the other robots). Both paths use the same arithmetic for a given robot (the event search
+re-integrates with the same back end), so a batch reproduces single runs to round-off.
 
 Event order in a batch: the robots flagged in a step are handled one after the other in
 index order, each over the whole step at its own event times; ``end_cycle`` calls of
@@ -45,9 +52,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from impactpb.control import Controller, ZeroTorque
+from impactpb.control.base import UNCHECKED_TORQUE, torque_function
 from impactpb.errors import ConfigError, ImpactPBError, PenetrationError, SimulationError
 from impactpb.impact import ImpactResult
-from impactpb.reference import Reference
+from impactpb.reference import PHASE_TOL, Reference
+from impactpb.sim import native
 from impactpb.sim.events import hermite_lower_bound, hermite_lower_bound_batch
 from impactpb.sim.hybrid import HybridStepper
 from impactpb.sim.integrate import RK4, BatchFreeDynamics, SingleRK4, StateBuffer
@@ -252,10 +261,27 @@ class _Run:
                 self.stepper.armed[b] = False
 
         self.free_single = SingleRK4(robot)
+        # the native back end (C++ RK4 + tip gap, bitwise the numpy step and TipGap) for the
+        # single robot's free flight; the hybrid stepper uses the same one for events
+        # (one native stepper, shared with the hybrid stepper: the same object, created once)
+        self.native: native.NativeRK4 | None = self.stepper.native
+        self.rk4_backend = native.backend()
+        self._torque = torque_function(controller)
+        # our controllers' lean torque (shapes guaranteed here, so no output check either)
+        self._trusted = getattr(self._torque, "__name__", "") == UNCHECKED_TORQUE
+        self._stacked = getattr(reference, "evaluate_stacked", None)
+        self._vmax: float | None = None  # max |q̇| of the end of the latest native step
+        self._phase1 = np.zeros(1)
+        self._all_alive = True
+        self._vabs = np.empty((batch, n))
+        self._phase1_ro = _read_only(self._phase1)
         self.free_batch: RK4 | None = None
         self.gap_batch: BatchTipGap | None = None
         if not self.single:
-            self.free_batch = RK4((batch, n), BatchFreeDynamics(robot, batch, settings.threads))
+            dynamics = BatchFreeDynamics(robot, batch, settings.threads)
+            self._threads = dynamics.threads
+            self._dynamics = dynamics
+            self.free_batch = RK4((batch, n), dynamics)
             self.gap_batch = BatchTipGap(robot, plant.surface, batch)
         self._f0 = float(self.f[0])
         self._fd0 = float(self.fd[0])
@@ -351,6 +377,7 @@ class _Run:
 
     def _fail(self, i: int, t: float, cause: str) -> None:
         self.alive[i] = False
+        self._all_alive = False
         self.fail_time[i] = t
         self.fail_cause[i] = cause
         for q, v in self._bufs:
@@ -376,8 +403,8 @@ class _Run:
                     f"evaluate returned shapes {np.shape(q_d)}, {np.shape(v_d)} for {self.B} "
                     f"phases, expected {self._shape}",
                 )
-        tau = self.controller.torque(phase, q, v, q_d, v_d)
-        if np.shape(tau) != self._shape:
+        tau = self._torque(phase, q, v, q_d, v_d)
+        if not self._trusted and np.shape(tau) != self._shape:
             raise ConfigError(
                 "controller", f"torque returned shape {np.shape(tau)}, expected {self._shape}"
             )
@@ -422,6 +449,73 @@ class _Run:
             self.recorder.row(
                 t, q, v, self.tau, q_d, v_d, self.f, phase, contact, self.force, ROW_TICK
             )
+
+    def _control_single(self, t: float) -> tuple[float, FloatArray]:
+        """:meth:`_control` of a single run: phase, ``[q_d | q̇_d]`` (2n,), held torque.
+
+        The lean path: a float phase, the reference's ``evaluate_stacked`` when it has one
+        (:class:`~impactpb.reference.CubicImpactReference`), the controller's
+        ``torque_unchecked`` (:data:`~impactpb.control.base.UNCHECKED_TORQUE`).
+        """
+        phase = t - float(self.t_last[0])
+        ph = self._phase1
+        ph[0] = phase
+        n = self.n
+        q, v = self._ro[0]
+        stacked = self._stacked
+        if self.reference is None:
+            desired = self._nan[0].repeat(2)
+            q_d = v_d = self._nan
+        elif stacked is not None and phase >= -PHASE_TOL:
+            desired = stacked(phase)
+            q_d = desired[None, :n]
+            v_d = desired[None, n : 2 * n]
+        else:
+            q_d, v_d = self._control(t)[1:]  # the generic path (and its checks)
+            return phase, np.concatenate((q_d[0], v_d[0]))
+        tau = self._torque(self._phase1_ro, q, v, q_d, v_d)
+        if not self._trusted and np.shape(tau) != self._shape:
+            raise ConfigError(
+                "controller", f"torque returned shape {np.shape(tau)}, expected {self._shape}"
+            )
+        self.tau[:] = tau
+        if self.stepper.in_contact[0]:
+            self.force[0] = self._contact_force(0, t, q[0], v[0])
+        else:
+            self.force[0] = 0.0
+        return phase, desired
+
+    def _substep_native(self, t0: float, h: float) -> None:
+        """:meth:`_substep_single` with the native step and tip gap (one extension call)."""
+        sbufs = self._sbufs
+        b0, b1 = sbufs
+        nat = self.native
+        assert nat is not None
+        raw = nat.raw
+        z0, a0, z1 = self._addr[0]
+        f1, fd1, vmax = raw.step_gap(raw.stepper, z0, self._tau_address, h, z1, a0,
+                                     raw.tip_address)
+        if nat.plane is None:
+            f1, fd1 = nat._surface_gap()
+        st = self.stepper
+        if (
+            st.in_contact[0]
+            or not st.armed[0]
+            or hermite_lower_bound(self._f0, self._fd0, f1, fd1, h) <= self.settings.dip_margin
+        ):
+            self.event_steps += 1
+            vmax = None
+            try:
+                f1, fd1 = st.advance(0, t0, h, b0.q, b0.v, self._tau0, b1.q, b1.v)
+            except _FAILURES as err:
+                self._fail(0, t0, f"{type(err).__name__}: {err}")
+        self._vmax = vmax
+        self._f0 = f1
+        self._fd0 = fd1
+        sbufs.reverse()
+        self._bufs.reverse()
+        self._ro.reverse()
+        self._addr.reverse()
 
     def _substep_single(self, t0: float, h: float) -> None:
         sbufs = self._sbufs
@@ -480,12 +574,23 @@ class _Run:
             # |q̇|_inf <= |q̇|_2; a NaN/inf position shows in f (kinematics propagate it)
             vv = self._sbufs[0].v
             f = self._f0
-            if float(vv @ vv) <= limit * limit and f - f == 0.0:
+            vmax = self._vmax  # the native step's max |q̇| (None after an event step)
+            if vmax is not None:
+                if vmax <= limit and f - f == 0.0:
+                    return
+            elif float(vv @ vv) <= limit * limit and f - f == 0.0:
                 return
             if float(np.max(np.abs(vv))) <= limit and np.all(np.isfinite(self._sbufs[0].x)):
                 return
             bad = [0]
         else:
+            if self._all_alive:
+                # one cheap test for the whole batch: max |q̇| (NaN propagates through max)
+                # and the sum of f (a NaN/inf position shows in f, kinematics propagate it)
+                vmax = float(np.max(np.abs(v, out=self._vabs)))
+                fsum = float(np.sum(self.f))
+                if vmax <= limit and fsum - fsum == 0.0:
+                    return
             ok = np.abs(v).max(axis=1) <= limit
             ok &= np.isfinite(q).all(axis=1)
             bad_mask = ~ok & self.alive
@@ -514,6 +619,10 @@ class _Run:
             "controller": type(self.controller).__name__,
             "reference": None if self.reference is None else type(self.reference).__name__,
             "settings": self.settings.as_dict(),
+            "rk4_backend": self.rk4_backend if self.single else "numpy (batched abaInParallel)",
+            "threads": None if self.free_batch is None else self._threads,
+            "threads_calls": None if self.free_batch is None or self._dynamics.tuner is None
+            else {str(k): v for k, v in self._dynamics.tuner.calls.items()},
             "steps": self.steps,
             "event_steps": self.event_steps,
             "event_evaluations": self.stepper.evaluations,
@@ -523,7 +632,174 @@ class _Run:
         }
         return self.recorder.build(meta, t_final, self.fail_time, self.fail_cause)
 
+    def _fast_ticks(self, ticks: int) -> None:
+        """The tick loop of :meth:`_execute_single` with its common case inlined.
+
+        Used with the native back end, one substep, a reference with ``evaluate_stacked``
+        and a controller with ``torque_unchecked``: the calls of :meth:`_control_single`,
+        the log row and :meth:`_substep_native` in the same order, with the same numbers,
+        written out in one loop body (Python call overhead is a good part of a 10 µs tick).
+        """
+        st = self.settings
+        dt = st.dt
+        duration = st.duration
+        log_every = st.log_every
+        limit = st.max_speed
+        margin = st.dip_margin
+        progress = self.progress
+        next_progress = 0.0
+        last = ticks - 1
+        n = self.n
+        n2 = 2 * n
+        nat = self.native
+        assert nat is not None and self._stacked is not None
+        raw = nat.raw
+        step_gap, cap, tip_address = raw.step_gap, raw.stepper, raw.tip_address
+        plane = nat.plane
+        tau_address = self._tau_address
+        stacked = self._stacked
+        torque = self._torque
+        ph, ph_ro = self._phase1, self._phase1_ro
+        # the desired motion lives in one (1, 3n) buffer; the controller gets read-only
+        # (1, n) views of it (like the state), the log its [q_d | q̇_d] part
+        buf = np.zeros((1, 3 * n))
+        buf_row, buf_log = buf[0], buf[0, :n2]
+        q_d_view, v_d_view = _read_only(buf[:, :n]), _read_only(buf[:, n:n2])
+        t_last = self.t_last
+        sbufs, bufs, ro, addr = self._sbufs, self._bufs, self._ro, self._addr
+        tau_buf, tau0 = self.tau, self._tau0
+        stepper = self.stepper
+        contact, armed = stepper.in_contact, stepper.armed
+        force = self.force
+        rec = self.recorder
+        row = rec.row_single
+        check = self._check_divergence
+        control = self._control_single
+        for k in range(ticks):
+            t = k * dt
+            h = (duration if k == last else (k + 1) * dt) - t
+            # ---- control (_control_single)
+            phase = t - float(t_last[0])
+            if phase >= -PHASE_TOL:
+                ph[0] = phase
+                stacked(phase, buf_row)
+                desired = buf_log
+                q, v = ro[0]
+                torque(ph_ro, q, v, q_d_view, v_d_view, tau_buf)
+                if contact[0]:
+                    force[0] = self._contact_force(0, t, q[0], v[0])
+                else:
+                    force[0] = 0.0
+            else:
+                phase, desired = control(t)
+            if k % log_every == 0:
+                row(t, sbufs[0].x, tau0, desired, self._f0, phase, bool(contact[0]),
+                    float(force[0]))
+            if k == 0:
+                check(0.0)  # an initial state beyond max_speed fails at once
+            if progress is not None and t >= next_progress:
+                progress(t, rec.total_impacts)
+                next_progress += st.progress_interval
+            # ---- one substep (_substep_native)
+            z0, a0, z1 = addr[0]
+            f1, fd1, vmax = step_gap(cap, z0, tau_address, h, z1, a0, tip_address)
+            if plane is None:
+                f1, fd1 = nat._surface_gap()
+            if (
+                contact[0]
+                or not armed[0]
+                or hermite_lower_bound(self._f0, self._fd0, f1, fd1, h) <= margin
+            ):
+                self.event_steps += 1
+                vmax = None
+                b0, b1 = sbufs
+                try:
+                    f1, fd1 = stepper.advance(0, t, h, b0.q, b0.v, tau0, b1.q, b1.v)
+                except _FAILURES as err:
+                    self._fail(0, t, f"{type(err).__name__}: {err}")
+            self._vmax = vmax
+            self._f0 = f1
+            self._fd0 = fd1
+            sbufs.reverse()
+            bufs.reverse()
+            ro.reverse()
+            addr.reverse()
+            self.steps += 1
+            if vmax is None or not (vmax <= limit and f1 - f1 == 0.0):
+                check(t + h)
+
+    def _execute_single(self) -> Trajectory:
+        """:meth:`execute` for a single robot: the same sequence of calls, inlined."""
+        st = self.settings
+        wall = self._wall = time.perf_counter()
+        self.controller.reset(self.B)
+        nat = self.native
+        if nat is not None:
+            self._tau_address = int(self.tau.ctypes.data)
+            self._addr = [
+                (nat.address(a)[1], nat.address(a)[2], nat.address(b)[1])
+                for a, b in (self._sbufs, self._sbufs[::-1])
+            ]
+        dt = st.dt
+        ticks = st.n_ticks
+        substeps = st.substeps
+        log_every = st.log_every
+        substep = self._substep_single if nat is None else self._substep_native
+        control = self._control_single
+        check = self._check_divergence
+        rec = self.recorder
+        contact = self.stepper.in_contact
+        force = self.force
+        limit = st.max_speed
+        next_progress = 0.0
+        progress = self.progress
+        duration = st.duration
+        last = ticks - 1
+        t = 0.0
+        if (
+            nat is not None
+            and substeps == 1
+            and self._stacked is not None
+            and self._trusted
+            and self.reference is not None
+        ):
+            self._fast_ticks(ticks)
+            t = duration
+            ticks = 0  # done: skip the general loop below
+        for k in range(ticks):
+            t = k * dt
+            t_end = duration if k == last else (k + 1) * dt
+            phase, desired = control(t)
+            if k % log_every == 0:
+                rec.row_single(t, self._sbufs[0].x, self._tau0, desired, self._f0, phase,
+                               bool(contact[0]), float(force[0]))
+            if k == 0:
+                check(0.0)  # an initial state beyond max_speed fails at once
+            if progress is not None and t >= next_progress:
+                progress(t, rec.total_impacts)
+                next_progress += st.progress_interval
+            if substeps == 1:
+                substep(t, t_end - t)
+            else:
+                h = (t_end - t) / substeps
+                for j in range(substeps):
+                    substep(t + j * h, h)
+            self.steps += substeps
+            vmax = self._vmax
+            f = self._f0
+            if vmax is None or not (vmax <= limit and f - f == 0.0):
+                check(t_end)
+        t = duration
+        phase, desired = control(t)
+        rec.row_single(t, self._sbufs[0].x, self._tau0, desired, self._f0, phase,
+                       bool(contact[0]), float(force[0]))
+        if progress is not None:
+            progress(t, rec.total_impacts)
+        return self._build(t, wall)
+
     def execute(self) -> Trajectory:
+        if self.single:
+            return self._execute_single()
         st = self.settings
         wall = self._wall = time.perf_counter()
         self.controller.reset(self.B)

@@ -22,7 +22,7 @@ import sys
 import sysconfig
 import time
 from pathlib import Path
-from types import ModuleType
+from types import ModuleType, SimpleNamespace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -30,6 +30,7 @@ import numpy as np
 if TYPE_CHECKING:  # pragma: no cover
     from impactpb.robot import Robot
     from impactpb.sim.integrate import StateBuffer
+    from impactpb.surfaces import Surface
 
 __all__ = ["NativeRK4", "available", "backend", "build", "load"]
 
@@ -141,18 +142,32 @@ def backend() -> str:
 
 
 class NativeRK4:
-    """One robot's free RK4 step in C++ (drop-in for ``SingleRK4``).
+    """One robot's free RK4 step in C++ (drop-in for ``SingleRK4``), and its tip gap.
+
+    :meth:`step` is bitwise :meth:`SingleRK4.step <impactpb.sim.integrate.SingleRK4.step>`.
+    With a ``surface``, :meth:`gap` and :meth:`step_gap` also return the tip's signed
+    distance and rate ``(f, ḟ)`` with the calls and the operation order of
+    :class:`~impactpb.sim.kinematics.TipGap` (bitwise the same numbers, tested): a
+    :class:`~impactpb.surfaces.Plane` is evaluated in C++, another surface in Python from
+    the tip position and velocity the extension computed.
+
+    The simulator's hot path calls the extension function itself (:attr:`raw`) with the
+    buffer addresses of :meth:`address` (``ndarray.ctypes`` costs ~1 µs a call).
 
     Args:
         robot: The robot (its model is serialised into the extension once).
+        surface: The surface of :meth:`gap` / :meth:`step_gap` (None: step only).
 
     Raises:
         RuntimeError: The extension is not built.
     """
 
-    __slots__ = ("n", "_stepper", "_step", "_tau", "_tau_address", "_addresses")
+    __slots__ = (
+        "n", "surface", "plane", "raw", "_stepper", "_step", "_gap", "_tau", "_tau_address",
+        "_tip", "_tip_address", "_addresses",
+    )
 
-    def __init__(self, robot: Robot) -> None:
+    def __init__(self, robot: Robot, surface: Surface | None = None) -> None:
         module = load()
         if module is None:
             raise RuntimeError(f"the native RK4 back end is {_load_error}")
@@ -160,13 +175,29 @@ class NativeRK4:
         self._stepper = module.create(robot.model.saveToString().encode())
         module.set_damping(self._stepper, tuple(float(d) for d in robot.damping))
         self._step = module.step
+        self._gap = module.gap
         self._tau = np.zeros(self.n)
         self._tau_address = int(self._tau.ctypes.data)
+        #: tip position (3,) [m] and velocity (3,) [m/s] of the latest gap evaluation
+        self._tip = np.zeros(6)
+        self._tip_address = int(self._tip.ctypes.data)
+        self.surface = surface
+        self.plane: tuple[float, float, float, float] | None = None
+        if surface is not None:
+            from impactpb.sim.kinematics import plane_coefficients
+
+            self.plane = plane_coefficients(surface)
+            module.set_tip(self._stepper, int(robot.tip_frame_id), self.plane)
+        self.raw = SimpleNamespace(
+            stepper=self._stepper, step=module.step, step_gap=module.step_gap, gap=module.gap,
+            tip=self._tip, tip_address=self._tip_address,
+        )
         # buffer id -> (buffer, address of z, address of its scratch part); the buffer is
-        # held, so its id cannot be reused while cached (``ndarray.ctypes`` costs ~1 µs)
+        # held, so its id cannot be reused while cached
         self._addresses: dict[int, tuple[StateBuffer, int, int]] = {}
 
-    def _address(self, buf: StateBuffer) -> tuple[StateBuffer, int, int]:
+    def address(self, buf: StateBuffer) -> tuple[StateBuffer, int, int]:
+        """``(buf, address of buf.z, address of buf.a)`` (cached per buffer)."""
         entry = self._addresses.get(id(buf))
         if entry is None:
             if len(self._addresses) >= 64:  # the simulator keeps a handful; stay bounded
@@ -175,19 +206,61 @@ class NativeRK4:
             self._addresses[id(buf)] = entry
         return entry
 
+    _address = address
+
     def step(self, b0: StateBuffer, tau: np.ndarray, h: float, b1: StateBuffer) -> None:
         """One step of length ``h`` [s] from ``b0`` into ``b1`` under the held ``tau`` [N·m].
 
         Args:
             b0: Start state; its scratch part receives the first-stage acceleration.
-            tau: Torque (n,) [N·m], contiguous float64.
+            tau: Torque (n,) [N·m] (copied into a contiguous buffer).
             h: Step length [s].
             b1: Output buffer, must not be ``b0``.
         """
         np.copyto(self._tau, tau)
-        _, z0, a0 = self._address(b0)
-        z1 = self._address(b1)[1]
+        _, z0, a0 = self.address(b0)
+        z1 = self.address(b1)[1]
         self._step(self._stepper, z0, self._tau_address, h, z1, a0)
+
+    def _surface_gap(self) -> tuple[float, float]:
+        tip = self._tip
+        surface = self.surface
+        assert surface is not None
+        f, nrm = surface.distance_and_normal(tip[:3])
+        return float(f), float(np.dot(np.asarray(nrm, dtype=np.float64), tip[3:]))
+
+    def gap(self, buf: StateBuffer) -> tuple[float, float]:
+        """``(f [m], ḟ [m/s])`` at the state of ``buf`` (bitwise ``TipGap``).
+
+        Raises:
+            RuntimeError: No surface was given.
+        """
+        if self.surface is None:
+            raise RuntimeError("NativeRK4.gap needs the surface given at construction")
+        res = self._gap(self._stepper, self.address(buf)[1], self._tip_address)
+        if res is None:
+            return self._surface_gap()
+        f, fd = res
+        return f, fd
+
+    def step_gap(
+        self, b0: StateBuffer, tau: np.ndarray, h: float, b1: StateBuffer
+    ) -> tuple[float, float]:
+        """:meth:`step`, then :meth:`gap` at the end state ``b1``.
+
+        Returns:
+            ``(f [m], ḟ [m/s])`` at ``b1``.
+        """
+        if self.surface is None:
+            raise RuntimeError("NativeRK4.step_gap needs the surface given at construction")
+        np.copyto(self._tau, tau)
+        _, z0, a0 = self.address(b0)
+        z1 = self.address(b1)[1]
+        f, fd, _ = self.raw.step_gap(self._stepper, z0, self._tau_address, h, z1, a0,
+                                     self._tip_address)
+        if self.plane is None:
+            return self._surface_gap()
+        return f, fd
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -35,6 +35,7 @@ class Recorder:
         self.batch_size = batch_size
         self.batched = batched
         self.rows = 0
+        self._n2, self._n3 = 2 * n, 3 * n  # column bounds of a single run's row
         self._impacts: list[list[tuple[Any, ...]]] = [[] for _ in range(batch_size)]
         self._intervals: list[list[Any]] = []  # [robot, start, end, released, max_drift]
         self._open: dict[int, int] = {}
@@ -145,6 +146,42 @@ class Recorder:
         r[2 * n : 3 * n] = tau
         r[3 * n : 4 * n] = q_d
         r[4 * n :] = v_d
+        self._sdf.append(sdf)
+        self._phase.append(phase)
+        self._force.append(force)
+        self._in_contact.append(in_contact)
+        self._t.append(t)
+        self._kind.append(ROW_TICK)
+        self.rows = k + 1
+
+    def row_single(
+        self,
+        t: float,
+        x: FloatArray,
+        tau: FloatArray,
+        desired: FloatArray,
+        sdf: float,
+        phase: float,
+        in_contact: bool,
+        force: float,
+    ) -> None:
+        """Append a tick row of a single run from ``x = [q | q̇]`` (2n,) and ``desired``.
+
+        The simulator's per-tick path: ``desired`` starts with ``[q_d | q̇_d]`` (2n,) (the
+        stacked reference, possibly followed by ``q̈_d``), so a row is three copies.
+        Same units as :meth:`row`.
+        """
+        k = self.rows
+        mat = self._mat
+        if k >= mat.shape[0]:
+            grown = np.full((2 * mat.shape[0], mat.shape[1]), np.nan)
+            grown[: mat.shape[0]] = mat
+            self._mat = mat = grown
+        n2, n3 = self._n2, self._n3
+        r = mat[k]
+        r[:n2] = x
+        r[n2:n3] = tau
+        r[n3:] = desired[:n2]
         self._sdf.append(sdf)
         self._phase.append(phase)
         self._force.append(force)

@@ -48,8 +48,11 @@ class SimSettings:
         duration: Simulated time [s], > 0.
         control_rate: Controller sampling rate [Hz], > 0.
         substeps: RK4 steps per control period, >= 1.
-        threads: Threads of the batched dynamics (``pin.abaInParallel``); None lets
-            :meth:`impactpb.robot.Robot.batch_pool` choose. Ignored for a single run.
+        threads: Threads of the batched dynamics (``pin.abaInParallel``); None adapts at
+            run time between 1 thread and :func:`impactpb.robot.default_threads` (all
+            usable cores from 256 robots on), whichever the measured calls show faster
+            (:class:`impactpb.sim.integrate.ThreadTuner`: robust on a shared machine).
+            A number fixes it. Ignored for a single run. Results do not depend on it.
         contact_speed: Below this post-impact normal speed [m/s] the robot switches to
             sustained contact (e = 0, or the tail of a bouncing sequence), >= 0.
         max_speed: A joint speed above this [rad/s] (or a NaN/inf state) is a
