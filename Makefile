@@ -10,7 +10,7 @@ $(STAMP): pyproject.toml impactpb/sim/_native.cpp
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e ".[test,bench]"
-	-$(PY) -m impactpb.sim.native   # compiles the native RK4 step (1-3 min); numpy fallback if it fails
+	-$(PY) -c "from impactpb.sim.native import main; raise SystemExit(main())"   # compiles the native RK4 step (1-3 min); numpy fallback if it fails
 	touch $(STAMP)
 
 install: $(STAMP)

@@ -6,7 +6,8 @@ ABA in a single Python call; :class:`NativeRK4` is a drop-in for
 operation order, compiled without FMA contraction; a test checks it).
 
 The extension is compiled against the installed ``pin`` wheel's headers and library (and
-``cmeel-eigen``'s headers) by ``python -m impactpb.sim.native`` — ``make install`` runs it.
+``cmeel-eigen``'s headers) by ``python -m impactpb.sim.native`` (``make install`` runs
+its ``main``).
 When it is not built, the simulator uses the numpy :class:`SingleRK4` (same numbers,
 slower) and :func:`backend` says so.
 """
