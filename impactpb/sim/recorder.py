@@ -104,11 +104,7 @@ class Recorder:
             sca["force"][k] = force
             self._contact[k] = in_contact
         else:
-            mat = self._mat
-            if k >= mat.shape[0]:
-                grown = np.full((2 * mat.shape[0], mat.shape[1]), np.nan)
-                grown[: mat.shape[0]] = mat
-                self._mat = mat = grown
+            mat = self._mat if k < self._mat.shape[0] else self._grow()
             np.concatenate((q, v, tau, q_d, v_d), out=mat[k])
             self._sdf.append(sdf)
             self._phase.append(phase)
@@ -117,6 +113,14 @@ class Recorder:
         self._t.append(t)
         self._kind.append(kind)
         self.rows = k + 1
+
+    def _grow(self) -> FloatArray:
+        """Double the single-run row matrix (amortised O(1) appends); returns the new one."""
+        mat = self._mat
+        grown = np.full((2 * mat.shape[0], mat.shape[1]), np.nan)
+        grown[: mat.shape[0]] = mat
+        self._mat = grown
+        return grown
 
     def row_state(
         self,
@@ -135,11 +139,7 @@ class Recorder:
         The fast path of :meth:`row` (4 copies instead of 5); same units.
         """
         k = self.rows
-        mat = self._mat
-        if k >= mat.shape[0]:
-            grown = np.full((2 * mat.shape[0], mat.shape[1]), np.nan)
-            grown[: mat.shape[0]] = mat
-            self._mat = mat = grown
+        mat = self._mat if k < self._mat.shape[0] else self._grow()
         n = self.n
         r = mat[k]
         r[: 2 * n] = x
@@ -172,11 +172,7 @@ class Recorder:
         Same units as :meth:`row`.
         """
         k = self.rows
-        mat = self._mat
-        if k >= mat.shape[0]:
-            grown = np.full((2 * mat.shape[0], mat.shape[1]), np.nan)
-            grown[: mat.shape[0]] = mat
-            self._mat = mat = grown
+        mat = self._mat if k < self._mat.shape[0] else self._grow()
         n2, n3 = self._n2, self._n3
         r = mat[k]
         r[:n2] = x
