@@ -82,6 +82,7 @@ class Preset:
         warmup: Simulated duration of the untimed warm-up run of ours.
         case_budget_s: Stop the rounds of one interleaved block once it took this long
             [s] (at least one round; ``None``: all repetitions).
+        floor_windows: Least floor windows per round, for B < 1024 and for B ≥ 1024.
     """
 
     name: str
@@ -96,11 +97,14 @@ class Preset:
     growth_batches: tuple[int, ...] = (1, 16, 256, 1024, 4096)
     warmup: float = 0.1
     case_budget_s: float | None = None
+    floor_windows: tuple[int, int] = (5, 2)
 
 
 PRESETS = {
     "full": Preset("full", 20.0, 20.0, 20.0, 2.0, 5, 3),
-    "quick": Preset("quick", 3.0, 1.5, 3.0, 0.0, 3, 2, case_budget_s=15.0),
+    "quick": Preset(
+        "quick", 3.0, 1.2, 3.0, 0.0, 3, 2, case_budget_s=15.0, floor_windows=(3, 1)
+    ),
     "tiny": Preset("tiny", 0.05, 0.05, 0.05, 0.0, 1, 1, batch=8, warmup=0.01),
 }
 
@@ -434,13 +438,17 @@ def floor_model(name: str) -> pin.Model:
 FLOOR_CALLS = aba_floor.ABA_PER_RK4_STEP * SEGMENT_STEPS  # ABA calls in one window
 
 
-def floor_jobs(name: str, batch: int) -> dict[str, Job]:
-    """Floor timing jobs of one arm at one B: ``aba`` (B = 1) or ``par_<threads>``."""
+def floor_jobs(name: str, batch: int, least: tuple[int, int] = (5, 2)) -> dict[str, Job]:
+    """Floor timing jobs of one arm at one B: ``aba`` (B = 1) or ``par_<threads>``.
+
+    ``least``: the least windows per round for B < 1024 and for B ≥ 1024 (a round
+    samples for at least 0.05 s (B = 1) or 0.3 s).
+    """
     model = floor_model(name)
     if batch == 1:
-        return {"aba": windows(aba_floor.aba_loop(model), FLOOR_CALLS, 5, 0.05)}
+        return {"aba": windows(aba_floor.aba_loop(model), FLOOR_CALLS, least[0], 0.05)}
     cores = aba_floor.default_threads()
-    few = 2 if batch >= 1024 else 5
+    few = least[1] if batch >= 1024 else least[0]
     return {
         f"par_{th}": windows(
             aba_floor.aba_parallel_loop(model, batch, th), FLOOR_CALLS, few, 0.3
@@ -451,35 +459,49 @@ def floor_jobs(name: str, batch: int) -> dict[str, Job]:
 
 def record_floors(
     res: dict[str, Any], name: str, batch: int, samples: dict[str, Samples]
-) -> float:
-    """Store the floor figures of ``samples`` in ``res["floors"]``; return the floor per
-    robot-step [µs] (4 × pin.aba at B = 1, else 4 × the faster abaInParallel / B)."""
+) -> dict[str, Any]:
+    """The floor figures of one block, also stored in ``res["floors"]``.
+
+    Returns a dict with ``floor_us_per_robot_step`` (4 × pin.aba at B = 1, else 4 × the
+    faster abaInParallel / B) and, for a batch, ``threads_<k>`` per thread count. A floor
+    measured again in a later block (the 2-link at B = 1 and 1024 in (d)) is stored under
+    ``remeasured`` so the first stays in the table; each row keeps its own block's floor.
+    """
     fl = res["floors"].setdefault(name, {"n": int(floor_model(name).nv), "batched": {}})
     k = aba_floor.ABA_PER_RK4_STEP
     if batch == 1:
         s = samples["aba"]
-        fl.update(
-            aba_us=s.best() * 1e6,
-            aba_us_median_window=statistics.median(r[0] for r in s.runs) * 1e6,
-            single_floor_us_per_step=k * s.best() * 1e6,
-            aba_windows=len(s.runs),
-        )
-        fl.setdefault("parallel_max_abs_diff_vs_aba",
-                      aba_floor.check_parallel_matches(floor_model(name)))
-        return float(fl["single_floor_us_per_step"])
-    row: dict[str, Any] = {}
+        out: dict[str, Any] = {
+            "aba_us": s.best() * 1e6,
+            "aba_us_median_window": statistics.median(r[0] for r in s.runs) * 1e6,
+            "single_floor_us_per_step": k * s.best() * 1e6,
+            "floor_us_per_robot_step": k * s.best() * 1e6,
+            "aba_windows": len(s.runs),
+        }
+        if "aba_us" in fl:
+            fl.setdefault("remeasured", {})["1"] = out
+        else:
+            fl.update(out)
+            fl["parallel_max_abs_diff_vs_aba"] = aba_floor.check_parallel_matches(
+                floor_model(name)
+            )
+        return out
+    out = {}
     for key, s in samples.items():
         if key.startswith("par_") and s.runs:
-            row[f"threads_{key[4:]}"] = {
+            out[f"threads_{key[4:]}"] = {
                 "us_per_robot": s.best() * 1e6 / batch,
                 "median_window": statistics.median(r[0] for r in s.runs) * 1e6 / batch,
                 "windows": len(s.runs),
             }
-    best = min(r["us_per_robot"] for r in row.values())
-    row["best_us_per_robot"] = best
-    row["floor_us_per_robot_step"] = k * best
-    fl["batched"][str(batch)] = row
-    return float(row["floor_us_per_robot_step"])
+    best = min(r["us_per_robot"] for r in out.values())
+    out["best_us_per_robot"] = best
+    out["floor_us_per_robot_step"] = k * best
+    if str(batch) in fl["batched"]:
+        fl.setdefault("remeasured", {})[str(batch)] = out
+    else:
+        fl["batched"][str(batch)] = out
+    return out
 
 
 # --------------------------------------------------------------------------- profile
@@ -532,23 +554,20 @@ def _us(row: dict[str, Any]) -> float | None:
     return row.get("us_per_robot_step")
 
 
-def _with_floor(
-    row: dict[str, Any], floor_us: float, res: dict[str, Any] | None = None
-) -> dict[str, Any]:
-    """Add the floor and the ratio to ``row``; with ``res``, also the floor at the thread
-    count the simulator used (batches) and the ratio to it."""
+def _with_floor(row: dict[str, Any], floors_: dict[str, Any]) -> dict[str, Any]:
+    """Add this block's floor and the ratio to ``row``, and (batches) the floor at the
+    thread count the simulator used and the ratio to it."""
     if _us(row) is None:
         return row
+    floor_us = float(floors_["floor_us_per_robot_step"])
     row["floor_us_per_robot_step"] = floor_us
     row["ratio_to_floor"] = _ratio(_us(row), floor_us)
-    if res is not None:
-        same = floor_us
-        if row["batch"] > 1:
-            batched = res["floors"][row["robot"]]["batched"][str(row["batch"])]
-            per_robot = batched.get(f"threads_{row['sim_threads']}", {}).get("us_per_robot")
-            same = None if per_robot is None else aba_floor.ABA_PER_RK4_STEP * per_robot
-        row["floor_same_threads_us_per_robot_step"] = same
-        row["ratio_to_same_threads_floor"] = _ratio(_us(row), same)
+    same: float | None = floor_us
+    if row["batch"] > 1:
+        per_robot = floors_.get(f"threads_{row['sim_threads']}", {}).get("us_per_robot")
+        same = None if per_robot is None else aba_floor.ABA_PER_RK4_STEP * per_robot
+    row["floor_same_threads_us_per_robot_step"] = same
+    row["ratio_to_same_threads_floor"] = _ratio(_us(row), same)
     return row
 
 
@@ -593,7 +612,7 @@ def run(preset: Preset, out_path: Path = RESULTS) -> dict[str, Any]:
 
     # (a) + (c): pin.aba floor, MuJoCo RK4 / Euler and ours (PD, repetitive), in turns
     print("(a) paper B = 1 and (c) MuJoCo, interleaved with the pin.aba floor ...", flush=True)
-    jobs: dict[str, Job] = dict(floor_jobs("2link", 1))
+    jobs: dict[str, Job] = dict(floor_jobs("2link", 1, preset.floor_windows))
     mj = {i: mujoco_baseline.MujocoJob(i, preset.sim_mujoco) for i in ("rk4", "euler")}
     jobs.update({f"mj_{i}": job for i, job in mj.items()})
     ours: dict[str, OursJob] = {}
@@ -620,7 +639,7 @@ def run(preset: Preset, out_path: Path = RESULTS) -> dict[str, Any]:
         }
     res["mujoco"]["model_check"] = mujoco_baseline.check_model(mujoco_baseline.build_model())
     for c, job in ours.items():
-        res["single"][c] = _with_floor(job.row(samples[c]), floor_single, res)
+        res["single"][c] = _with_floor(job.row(samples[c]), floor_single)
 
     # (b): B variants at 1 thread and at all cores, with both abaInParallel floors
     print(f"(b) paper variants B = {preset.batch}, interleaved with abaInParallel ...",
@@ -629,7 +648,7 @@ def run(preset: Preset, out_path: Path = RESULTS) -> dict[str, Any]:
     if api is not None:  # the thread count SimSettings(threads=None) gives at this B
         default_th = int(get_robot(api, "2link").batch_pool(preset.batch, SIM_THREADS).threads)
     counts = sorted({1, min(cores, preset.batch), default_th or 1})
-    jobs = dict(floor_jobs("2link", preset.batch))
+    jobs = dict(floor_jobs("2link", preset.batch, preset.floor_windows))
     ours = {}
     by_threads: dict[int, dict[str, Any]] = {}
     for th in counts:
@@ -649,7 +668,7 @@ def run(preset: Preset, out_path: Path = RESULTS) -> dict[str, Any]:
     samples = interleave(jobs, preset.reps_b, budget)
     floor_b = record_floors(res, "2link", preset.batch, samples)
     for th, job in ours.items():
-        by_threads[th] = _with_floor(job.row(samples[f"ours_{th}"]), floor_b, res)
+        by_threads[th] = _with_floor(job.row(samples[f"ours_{th}"]), floor_b)
     res["batch_default_threads"] = default_th
     res["batch_by_threads"] = {str(th): row for th, row in by_threads.items()}
     res["batch"] = by_threads[default_th or 1]
@@ -664,7 +683,7 @@ def run(preset: Preset, out_path: Path = RESULTS) -> dict[str, Any]:
                 print(f"  {name} B={b}", flush=True)
                 label = f"(d) {name} B={b}"
                 try:
-                    jobs = dict(floor_jobs(name, b))
+                    jobs = dict(floor_jobs(name, b, preset.floor_windows))
                 except Exception as err:  # noqa: BLE001
                     res["growth"]["rows"].append(
                         {"label": label, "error": f"floor: {type(err).__name__}: {err}"})
@@ -679,7 +698,7 @@ def run(preset: Preset, out_path: Path = RESULTS) -> dict[str, Any]:
                 floor_d = record_floors(res, name, b, samples)
                 row = (
                     err_row if job is None
-                    else _with_floor(job.row(samples["ours"]), floor_d, res)
+                    else _with_floor(job.row(samples["ours"]), floor_d)
                 )
                 res["growth"]["rows"].append(row)
 
@@ -690,7 +709,7 @@ def run(preset: Preset, out_path: Path = RESULTS) -> dict[str, Any]:
         {
             "aba_us": fl2["aba_us"],
             "single_floor_us_per_step": fl2["single_floor_us_per_step"],
-            "batch_floor_us_per_robot_step": floor_b,
+            "batch_floor_us_per_robot_step": floor_b["floor_us_per_robot_step"],
             "mujoco_rk4_us_per_step": mj_rk4,
             "mujoco_euler_us_per_step": res["mujoco"]["euler"]["us_per_step"],
             "single_us_per_step": _us(res["single"]["pd"]),
@@ -736,7 +755,7 @@ def table(res: dict[str, Any]) -> str:
         if "aba_us" in fl:
             lines.append(f"| {name} | {fl['n']} | 1 | {fl['aba_us']:.3f} | | | "
                          f"{fl['single_floor_us_per_step']:.2f} |")
-        for b, row in fl["batched"].items():
+        for b, row in sorted(fl["batched"].items(), key=lambda item: int(item[0])):
             one = row.get("threads_1", {}).get("us_per_robot")
             many = row.get(f"threads_{min(cores, int(b))}", {}).get("us_per_robot")
             lines.append(f"| {name} | {fl['n']} | {b} | | {_fmt(one, '.3f')} | "
