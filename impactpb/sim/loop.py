@@ -435,8 +435,8 @@ class _Run:
         q, v = self._bufs[0]
         contact = self.stepper.in_contact
         if self.single:
-            self.recorder.row_state(
-                t, self._sbufs[0].x, self._tau0, q_d[0], v_d[0], self._f0,
+            self.recorder.row_single(
+                t, self._sbufs[0].x, self._tau0, np.concatenate((q_d[0], v_d[0])), self._f0,
                 float(phase[0]), bool(contact[0]), float(self.force[0]),
             )
         else:

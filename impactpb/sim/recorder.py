@@ -122,38 +122,6 @@ class Recorder:
         self._mat = grown
         return grown
 
-    def row_state(
-        self,
-        t: float,
-        x: FloatArray,
-        tau: FloatArray,
-        q_d: FloatArray,
-        v_d: FloatArray,
-        sdf: float,
-        phase: float,
-        in_contact: bool,
-        force: float,
-    ) -> None:
-        """Append a tick row of a single run from the stacked state ``x = [q | q̇]`` (2n,).
-
-        The fast path of :meth:`row` (4 copies instead of 5); same units.
-        """
-        k = self.rows
-        mat = self._mat if k < self._mat.shape[0] else self._grow()
-        n = self.n
-        r = mat[k]
-        r[: 2 * n] = x
-        r[2 * n : 3 * n] = tau
-        r[3 * n : 4 * n] = q_d
-        r[4 * n :] = v_d
-        self._sdf.append(sdf)
-        self._phase.append(phase)
-        self._force.append(force)
-        self._in_contact.append(in_contact)
-        self._t.append(t)
-        self._kind.append(ROW_TICK)
-        self.rows = k + 1
-
     def row_single(
         self,
         t: float,
