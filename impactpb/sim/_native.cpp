@@ -212,18 +212,26 @@ PyObject* gap_result(Stepper* s, double f, double fd) {
   return Py_BuildValue("(dd)", f, fd);
 }
 
-// gap(capsule, x_address, out_address) -> (f, ḟ) | None
-PyObject* gap(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
-  if (nargs != 3) {
-    PyErr_SetString(PyExc_TypeError, "gap expects 3 arguments");
+// The stepper of a gap()/step_gap() call with ``expected`` arguments and a tip set, else
+// nullptr with the Python error set.
+Stepper* tip_stepper(PyObject* const* args, Py_ssize_t nargs, Py_ssize_t expected,
+                     const char* name) {
+  if (nargs != expected) {
+    PyErr_Format(PyExc_TypeError, "%s expects %zd arguments", name, expected);
     return nullptr;
   }
   Stepper* s = unwrap(args[0]);
-  if (s == nullptr) return nullptr;
-  if (s->frame < 0) {
+  if (s != nullptr && s->frame < 0) {
     PyErr_SetString(PyExc_RuntimeError, "set_tip was not called");
     return nullptr;
   }
+  return s;
+}
+
+// gap(capsule, x_address, out_address) -> (f, ḟ) | None
+PyObject* gap(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  Stepper* s = tip_stepper(args, nargs, 3, "gap");
+  if (s == nullptr) return nullptr;
   auto* x = static_cast<const double*>(PyLong_AsVoidPtr(args[1]));
   auto* out = static_cast<double*>(PyLong_AsVoidPtr(args[2]));
   if (PyErr_Occurred()) return nullptr;
@@ -235,16 +243,8 @@ PyObject* gap(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
 // step_gap(capsule, x0, tau, h, x1, a1_or_0, out) -> (f, ḟ, max |q̇|): step() then gap(x1);
 // without a plane f = ḟ = NaN and the caller evaluates its surface at the tip in out.
 PyObject* step_gap(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
-  if (nargs != 7) {
-    PyErr_SetString(PyExc_TypeError, "step_gap expects 7 arguments");
-    return nullptr;
-  }
-  Stepper* s = unwrap(args[0]);
+  Stepper* s = tip_stepper(args, nargs, 7, "step_gap");
   if (s == nullptr) return nullptr;
-  if (s->frame < 0) {
-    PyErr_SetString(PyExc_RuntimeError, "set_tip was not called");
-    return nullptr;
-  }
   auto* x0 = static_cast<const double*>(PyLong_AsVoidPtr(args[1]));
   auto* tau = static_cast<const double*>(PyLong_AsVoidPtr(args[2]));
   const double h = PyFloat_AsDouble(args[3]);
