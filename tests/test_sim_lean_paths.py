@@ -199,10 +199,16 @@ def test_reference_scalar_paths_agree_for_small_and_large_arms() -> None:
 
 
 @pytest.mark.parametrize("controller", ["pd", "repetitive"])
-def test_numpy_fallback_is_bitwise_the_native_back_end(
+def test_numpy_fallback_matches_the_native_back_end(
     controller: str, paper_robot: Robot, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """The whole run, with impacts, is the same with and without the native extension."""
+    """The whole run, with impacts, is the same with and without the native extension.
+
+    Bit for bit up to the first impact (RK4 step, tip gap and event location are bitwise
+    the numpy ones); the impact law runs in C++ with the native back end
+    (:class:`impactpb.sim.native.NativeImpact`, Cholesky by Eigen instead of LAPACK), so
+    from the first impact on the runs agree to round-off.
+    """
     if not native.available():
         pytest.fail(f"native back end {native.backend()}")
     ref = design_cubic_reference(paper_robot, WALL, [-0.2, -0.3, 0.0], [-0.7, 0.0, 0.0], 1.0,
@@ -222,5 +228,14 @@ def test_numpy_fallback_is_bitwise_the_native_back_end(
     assert fast.meta["rk4_backend"] == "native"  # type: ignore[attr-defined]
     assert slow.meta["rk4_backend"].startswith("numpy")  # type: ignore[attr-defined]
     assert fast.n_impacts >= 2  # type: ignore[attr-defined]
-    for name in ("t", "q", "v", "tau", "q_d", "v_d", "sdf", "impact_t", "impact_v_post"):
-        np.testing.assert_array_equal(getattr(fast, name), getattr(slow, name), err_msg=name)
+    np.testing.assert_array_equal(fast.t, slow.t)  # type: ignore[attr-defined]
+    before = fast.t < fast.impact_t[0]  # type: ignore[attr-defined]
+    assert before.sum() > 100
+    for name in ("q", "v", "tau", "q_d", "v_d", "sdf"):
+        a, b = getattr(fast, name), getattr(slow, name)
+        np.testing.assert_array_equal(a[before], b[before], err_msg=name)
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-11, err_msg=name)
+    assert fast.n_impacts == slow.n_impacts  # type: ignore[attr-defined]
+    for name in ("impact_t", "impact_v_post"):
+        np.testing.assert_allclose(getattr(fast, name), getattr(slow, name), rtol=0,
+                                   atol=1e-11, err_msg=name)

@@ -41,6 +41,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 __all__ = [
+    "HERMITE_H1_MAX",
     "Crossing",
     "brent_root",
     "find_first_crossing",
@@ -54,7 +55,8 @@ __all__ = [
 ]
 
 #: Largest value of the Hermite basis functions h10 = u(1-u)^2 and -h11 = u^2(1-u) on [0, 1].
-_H1_MAX = 4.0 / 27.0
+HERMITE_H1_MAX = 4.0 / 27.0
+_H1_MAX = HERMITE_H1_MAX
 
 GapFn = Callable[[float], tuple[float, float]]
 

@@ -45,7 +45,7 @@ from impactpb.sim.events import (
 )
 from impactpb.sim.integrate import RK4, SingleRK4, StateBuffer
 from impactpb.sim.kinematics import TipGap
-from impactpb.sim.native import NativeRK4
+from impactpb.sim.native import NativeImpact, NativeRK4
 from impactpb.sim.native import available as native_available
 from impactpb.sim.plant import Plant
 from impactpb.sim.settings import SimSettings
@@ -126,11 +126,17 @@ class HybridStepper:
         # flight uses the same back end, and a batch re-integrate with the same numbers
         self.native: NativeRK4 | None = None
         self.free: SingleRK4 | NativeRK4
+        # the impact law of the event path: in C++ with the native back end (the physics of
+        # ImpactLaw.apply to round-off; a single run and a batch both use it)
+        self.apply_impact: Callable[[StateBuffer], ImpactResult]
         if native_available():
             self.native = NativeRK4(robot, plant.surface)
             self.free = self.native
+            self.apply_impact = NativeImpact(self.law).apply
         else:
             self.free = SingleRK4(robot)
+            law = self.law
+            self.apply_impact = lambda buf: law.apply(buf.q, buf.v)
         self.contact = ContactDynamics(robot, plant.surface)
         self.constrained = RK4((n,), self.contact)
         self.gap = TipGap(robot, plant.surface)
@@ -155,6 +161,7 @@ class HybridStepper:
         tau: FloatArray,
         q_out: FloatArray,
         v_out: FloatArray,
+        gaps: tuple[float, float, float, float] | None = None,
     ) -> tuple[float, float]:
         """Integrate robot ``i`` over ``[t0, t0 + h]`` with its events.
 
@@ -168,6 +175,9 @@ class HybridStepper:
             q_out: On entry the free RK4 step of length ``h`` from ``(q0, v0)``; on exit the
                 state at ``t0 + h`` [rad].
             v_out: Same for the velocities [rad/s].
+            gaps: ``(f, ḟ)`` at the start and at the free end state, when the caller has
+                them with :class:`~impactpb.sim.kinematics.TipGap`'s numbers (the native
+                steps: bitwise); None evaluates them here.
 
         Returns:
             ``(f, ḟ)`` at the end of the sub-step [m], [m/s].
@@ -182,7 +192,10 @@ class HybridStepper:
         o.v[:] = v_out
         elapsed = 0.0
         fresh = not self.in_contact[i]
-        f0, fd0 = gap(q, v)
+        if gaps is None:
+            f0, fd0 = gap(q, v)
+        else:
+            f0, fd0 = gaps[0], gaps[1]
         events = 0
         forced = False
         while True:
@@ -222,8 +235,12 @@ class HybridStepper:
             # ---- free flight
             if not fresh:
                 self.free.step(b, tau, rem, o)
+                f1, fd1 = gap(o.q, o.v)
+            elif gaps is None:
+                f1, fd1 = gap(o.q, o.v)
+            else:
+                f1, fd1 = gaps[2], gaps[3]
             fresh = False
-            f1, fd1 = gap(o.q, o.v)
             armed = bool(self.armed[i])
             if armed and f1 > 0.0 and not _has_dip(f0, fd0, f1, fd1, rem, st.dip_margin):
                 q_out[:] = o.q
@@ -258,7 +275,7 @@ class HybridStepper:
             events += 1
             _, fde = gap(qe, ve)
             if cross.kind == "impact" and fde < 0.0:
-                result = self.law.apply(qe, ve)
+                result = self.apply_impact(e)
                 limit = forced or events >= st.chatter_limit
                 slow = bool(float(result.normal_speed_post) < st.contact_speed)
                 contact_after = limit
@@ -296,10 +313,22 @@ class HybridStepper:
         out = self._s
         nat = self.native
         if nat is not None:
-            step_gap = nat.step_gap
+            # the extension function itself on cached addresses (NativeRK4.step_gap's
+            # numbers, without its per-call copies and lookups)
+            raw = nat.raw
+            np.copyto(nat.tau_buffer, tau)
+            _, z_b, a_b = nat.address(b)
+            z_out = nat.address(out)[1]
+            step_gap, cap, tau_address, tip_address = (
+                raw.step_gap, raw.stepper, nat.tau_address, raw.tip_address
+            )
+            surface_gap = nat.surface_gap if nat.plane is None else None
 
             def g_native(length: float) -> tuple[float, float]:
-                return step_gap(b, tau, length, out)
+                f, fd, _ = step_gap(cap, z_b, tau_address, length, z_out, a_b, tip_address)
+                if surface_gap is not None:
+                    return surface_gap()
+                return f, fd
 
             return g_native
         step = self.free.step

@@ -59,7 +59,7 @@ from impactpb.reference import PHASE_TOL, Reference
 from impactpb.sim import native
 from impactpb.sim.events import hermite_lower_bound, hermite_lower_bound_batch
 from impactpb.sim.hybrid import HybridStepper
-from impactpb.sim.integrate import RK4, BatchFreeDynamics, SingleRK4, StateBuffer
+from impactpb.sim.integrate import RK4, BatchFreeDynamics, SingleRK4, StateBuffer, ThreadTuner
 from impactpb.sim.kinematics import BatchTipGap, TipGap
 from impactpb.sim.plant import Plant
 from impactpb.sim.recorder import Recorder
@@ -277,12 +277,23 @@ class _Run:
         self._phase1_ro = _read_only(self._phase1)
         self.free_batch: RK4 | None = None
         self.gap_batch: BatchTipGap | None = None
+        # a batch: the native step of all robots with their gaps and dip tests in one C++
+        # call (bitwise each robot's single step), else the numpy RK4 on abaInParallel
+        self.native_batch: native.NativeBatchStep | None = None
+        self._tuner: ThreadTuner | None = None
+        self._vmax_batch: float | None = None  # max |q̇| after the latest native batch step
         if not self.single:
-            dynamics = BatchFreeDynamics(robot, batch, settings.threads)
-            self._threads = dynamics.threads
-            self._dynamics = dynamics
-            self.free_batch = RK4((batch, n), dynamics)
-            self.gap_batch = BatchTipGap(robot, plant.surface, batch)
+            if self.native is not None:
+                nb = native.NativeBatchStep(
+                    robot, plant.surface, batch, settings.threads, settings.dip_margin
+                )
+                self.native_batch = nb
+                self._threads, self._tuner = nb.threads, nb.tuner
+            else:
+                dynamics = BatchFreeDynamics(robot, batch, settings.threads)
+                self._threads, self._tuner = dynamics.threads, dynamics.tuner
+                self.free_batch = RK4((batch, n), dynamics)
+                self.gap_batch = BatchTipGap(robot, plant.surface, batch)
         self._f0 = float(self.f[0])
         self._fd0 = float(self.fd[0])
         self._tau0 = self.tau[0]
@@ -496,7 +507,7 @@ class _Run:
         f1, fd1, vmax = raw.step_gap(raw.stepper, z0, self._tau_address, h, z1, a0,
                                      raw.tip_address)
         if nat.plane is None:
-            f1, fd1 = nat._surface_gap()
+            f1, fd1 = nat.surface_gap()
         st = self.stepper
         if (
             st.in_contact[0]
@@ -506,7 +517,8 @@ class _Run:
             self.event_steps += 1
             vmax = None
             try:
-                f1, fd1 = st.advance(0, t0, h, b0.q, b0.v, self._tau0, b1.q, b1.v)
+                f1, fd1 = st.advance(0, t0, h, b0.q, b0.v, self._tau0, b1.q, b1.v,
+                                     (self._f0, self._fd0, f1, fd1))
             except _FAILURES as err:
                 self._fail(0, t0, f"{type(err).__name__}: {err}")
         self._vmax = vmax
@@ -543,25 +555,46 @@ class _Run:
     def _substep_batch(self, t0: float, h: float) -> None:
         (q, v), (q1, v1) = self._bufs
         tau = self.tau
-        assert self.free_batch is not None and self.gap_batch is not None
-        self.free_batch.step(q, v, tau, h, q1, v1)
-        f1, fd1 = self.gap_batch(q1, v1)
         st = self.stepper
-        need = hermite_lower_bound_batch(self.f, self.fd, f1, fd1, h) <= self.settings.dip_margin
+        f_next, fd_next = self.f_next, self.fd_next
+        nb = self.native_batch
+        vmax: float | None = None
+        if nb is not None:
+            _, vmax = nb.step(q, v, tau, h, q1, v1, self.f, self.fd, f_next, fd_next)
+            need = nb.need
+        else:
+            assert self.free_batch is not None and self.gap_batch is not None
+            self.free_batch.step(q, v, tau, h, q1, v1)
+            f1, fd1 = self.gap_batch(q1, v1)
+            need = hermite_lower_bound_batch(self.f, self.fd, f1, fd1, h) <= (
+                self.settings.dip_margin
+            )
+            f_next[:] = f1
+            fd_next[:] = fd1
         need |= st.in_contact
         need |= ~st.armed
         need &= self.alive
-        f_next, fd_next = self.f_next, self.fd_next
-        f_next[:] = f1
-        fd_next[:] = fd1
+        f0, fd0 = self.f, self.fd
         for i in np.flatnonzero(need):
             self.event_steps += 1
+            # the native batch's gaps are TipGap's numbers (bitwise): hand them over
+            gaps = None if nb is None else (
+                float(f0[i]), float(fd0[i]), float(f_next[i]), float(fd_next[i])
+            )
             try:
                 f_next[i], fd_next[i] = st.advance(
-                    int(i), t0, h, q[i], v[i], tau[i], q1[i], v1[i]
+                    int(i), t0, h, q[i], v[i], tau[i], q1[i], v1[i], gaps
                 )
             except _FAILURES as err:
                 self._fail(int(i), t0, f"{type(err).__name__}: {err}")
+                continue
+            if vmax is not None:
+                # the event replaced this robot's end state: fold its speeds into the bound
+                # (the free step's own values stay in it: still an upper bound)
+                vi = float(np.max(np.abs(v1[i])))
+                if vmax == vmax and not vi <= vmax:  # a NaN on either side stays NaN
+                    vmax = vi
+        self._vmax_batch = vmax
         self.f, self.f_next = f_next, self.f
         self.fd, self.fd_next = fd_next, self.fd
         self._bufs.reverse()
@@ -586,8 +619,11 @@ class _Run:
         else:
             if self._all_alive:
                 # one cheap test for the whole batch: max |q̇| (NaN propagates through max)
-                # and the sum of f (a NaN/inf position shows in f, kinematics propagate it)
-                vmax = float(np.max(np.abs(v, out=self._vabs)))
+                # and the sum of f (a NaN/inf position shows in f, kinematics propagate it);
+                # after a native step its bound on max |q̇| (NaN-sticky) serves
+                vmax = self._vmax_batch
+                if vmax is None:
+                    vmax = float(np.max(np.abs(v, out=self._vabs)))
                 fsum = float(np.sum(self.f))
                 if vmax <= limit and fsum - fsum == 0.0:
                     return
@@ -619,10 +655,13 @@ class _Run:
             "controller": type(self.controller).__name__,
             "reference": None if self.reference is None else type(self.reference).__name__,
             "settings": self.settings.as_dict(),
-            "rk4_backend": self.rk4_backend if self.single else "numpy (batched abaInParallel)",
-            "threads": None if self.free_batch is None else self._threads,
-            "threads_calls": None if self.free_batch is None or self._dynamics.tuner is None
-            else {str(k): v for k, v in self._dynamics.tuner.calls.items()},
+            "rk4_backend": self.rk4_backend if self.single else (
+                "native (batched, OpenMP)" if self.native_batch is not None
+                else "numpy (batched abaInParallel)"
+            ),
+            "threads": None if self.single else self._threads,
+            "threads_calls": None if self._tuner is None
+            else {str(k): v for k, v in self._tuner.calls.items()},
             "steps": self.steps,
             "event_steps": self.event_steps,
             "event_evaluations": self.stepper.evaluations,
@@ -704,7 +743,7 @@ class _Run:
             z0, a0, z1 = addr[0]
             f1, fd1, vmax = step_gap(cap, z0, tau_address, h, z1, a0, tip_address)
             if plane is None:
-                f1, fd1 = nat._surface_gap()
+                f1, fd1 = nat.surface_gap()
             if (
                 contact[0]
                 or not armed[0]
@@ -714,7 +753,8 @@ class _Run:
                 vmax = None
                 b0, b1 = sbufs
                 try:
-                    f1, fd1 = stepper.advance(0, t, h, b0.q, b0.v, tau0, b1.q, b1.v)
+                    f1, fd1 = stepper.advance(0, t, h, b0.q, b0.v, tau0, b1.q, b1.v,
+                                              (self._f0, self._fd0, f1, fd1))
                 except _FAILURES as err:
                     self._fail(0, t, f"{type(err).__name__}: {err}")
             self._vmax = vmax
