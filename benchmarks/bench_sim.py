@@ -383,7 +383,7 @@ class OursJob:
             "impacts_per_robot": None if impacts is None else impacts / case.batch,
             "failure": getattr(traj, "failure", None),
             "sim_meta_steps": meta.get("steps"),
-            "sim_threads": self.sim_threads,
+            "sim_threads": meta.get("threads") or self.sim_threads,
             "loadavg": self.load,
         }
         if samples.error:

@@ -187,6 +187,7 @@ class CubicImpactReference:
             )
         )
         self._hc = tuple(h[:, None].copy() for h in self._h)  # (3n, 1) columns, batches
+        self._hc2 = tuple(h[: 2 * n].copy() for h in self._hc)  # their q_r, q̇_r rows
         #: per element (c0, c1, c2, c3) as floats, for the scalar path of small arms
         self._rows: list[tuple[float, ...]] | None = None
         if n <= SCALAR_HORNER_MAX_JOINTS:
@@ -237,6 +238,28 @@ class CubicImpactReference:
             out[:] = self._end
             return out
         return self._stacked(s, out)
+
+    def evaluate_batch_qv(self, s: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """``(q_r [rad], q̇_r [rad/s])`` (B, n) at phases ``s`` (B,) [s] (lean batch path).
+
+        The numbers of :meth:`evaluate` (bitwise: the same elementwise operations on the
+        same coefficients), without ``q̈_r`` and without argument checks: ``s`` must be a
+        float64 (B,) array of phases ``>= −PHASE_TOL``. New arrays (views of one new
+        ``(2n, B)`` array), like :meth:`evaluate`.
+        """
+        n = self.n
+        h0, h1, h2, h3 = self._hc2
+        out = h3 * s
+        out += h2
+        out *= s
+        out += h1
+        out *= s
+        out += h0
+        beyond = s > self.duration
+        if beyond.any():
+            out[:, beyond] = self._end[: 2 * n, None]
+        t = out.T
+        return t[:, :n], t[:, n:]
 
     def evaluate(self, s: float | ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Reference position, velocity and acceleration at phase(s) ``s``.

@@ -71,6 +71,14 @@ def test_reference_batch_rows_are_bitwise_single_evaluations() -> None:
     # held beyond Td + Ts with zero velocity and acceleration
     np.testing.assert_array_equal(q[-1], q[-3])
     assert not v[-1].any() and not a[-1].any()
+    # the simulator's lean batch path: q_r, q̇_r only, the same bits (new arrays each call)
+    many = np.concatenate((phases, np.random.default_rng(2).uniform(0.0, 2.0, 1000)))
+    qb, vb, _ = ref.evaluate(many)
+    ql, vl = ref.evaluate_batch_qv(many)
+    np.testing.assert_array_equal(ql, qb)
+    np.testing.assert_array_equal(vl, vb)
+    ql2, _ = ref.evaluate_batch_qv(many[:5])
+    assert not np.shares_memory(ql, ql2)
 
 
 @pytest.mark.parametrize("gains", ["diagonal", "matrix"])

@@ -270,6 +270,7 @@ class _Run:
         # our controllers' lean torque (shapes guaranteed here, so no output check either)
         self._trusted = getattr(self._torque, "__name__", "") == UNCHECKED_TORQUE
         self._stacked = getattr(reference, "evaluate_stacked", None)
+        self._batch_qv = getattr(reference, "evaluate_batch_qv", None)
         self._vmax: float | None = None  # max |q̇| of the end of the latest native step
         self._phase1 = np.zeros(1)
         self._all_alive = True
@@ -406,6 +407,8 @@ class _Run:
         phase = t - self.t_last
         if self.reference is None:
             q_d, v_d = self._nan, self._nan
+        elif self._batch_qv is not None and not self.single and phase.min() >= -PHASE_TOL:
+            q_d, v_d = self._batch_qv(phase)  # CubicImpactReference's lean path, same bits
         else:
             q_d, v_d, _ = self.reference.evaluate(phase)
             if q_d.shape != self._shape or v_d.shape != self._shape:
