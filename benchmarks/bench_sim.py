@@ -364,6 +364,9 @@ class OursJob:
     def __call__(self) -> list[list[float]]:
         """One timed run; its windows [s]."""
         args = self.case.make(self.duration)
+        # a sweep drops a run's trajectory before the next run (its log memory is then
+        # reused, impactpb.sim.log_memory); the row needs only the latest one
+        self.traj = None
         self.traj, segments = _timed_simulate(args)
         return [segments]
 

@@ -11,12 +11,13 @@ dynamics), :mod:`~.kinematics` (tip signed distance and rate, single and vectori
 :mod:`~.events` (Hermite dip test, root finding, first event of a step), :mod:`~.contact`
 (constrained dynamics and projection), :mod:`~.hybrid` (one robot through one step with its
 events), :mod:`~.loop` (the simulation loop, ``simulate``), :mod:`~.recorder` and
-:mod:`~.trajectory` (the log and its file).
+:mod:`~.trajectory` (the log and its file), :mod:`~.log_memory` (reused batch-log memory).
 """
 
+from impactpb.sim.log_memory import clear_log_cache
 from impactpb.sim.loop import simulate
 from impactpb.sim.plant import Plant
 from impactpb.sim.settings import InitialState, SimSettings
 from impactpb.sim.trajectory import Trajectory
 
-__all__ = ["InitialState", "Plant", "SimSettings", "Trajectory", "simulate"]
+__all__ = ["InitialState", "Plant", "SimSettings", "Trajectory", "clear_log_cache", "simulate"]

@@ -495,6 +495,39 @@ PyObject* impact(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
   return PyLong_FromLong(0);
 }
 
+// touch(address, nbytes, threads) -> None
+// Writes a zero byte into every 4096-byte page of [address, address + nbytes) (and its
+// last byte), shared among ``threads`` OpenMP threads, GIL released: the first-touch
+// page faults of a freshly allocated log, taken in parallel before the rows are written.
+// The caller guarantees the range holds nothing yet (its bytes are overwritten).
+PyObject* touch(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 3) {
+    PyErr_SetString(PyExc_TypeError, "touch expects 3 arguments");
+    return nullptr;
+  }
+  auto* p = static_cast<volatile char*>(PyLong_AsVoidPtr(args[0]));
+  const Py_ssize_t nbytes = PyLong_AsSsize_t(args[1]);
+  const long threads = PyLong_AsLong(args[2]);
+  if (PyErr_Occurred()) return nullptr;
+  if (nbytes <= 0) Py_RETURN_NONE;
+  if (p == nullptr || threads < 1) {
+    PyErr_SetString(PyExc_ValueError, "touch needs an address and threads >= 1");
+    return nullptr;
+  }
+  const Py_ssize_t page = 4096;
+  const Py_ssize_t count = (nbytes + page - 1) / page;
+  Py_BEGIN_ALLOW_THREADS
+  if (threads == 1) {
+    for (Py_ssize_t i = 0; i < count; ++i) p[i * page] = 0;
+  } else {
+#pragma omp parallel for num_threads(static_cast<int>(threads)) schedule(dynamic, 64)
+    for (Py_ssize_t i = 0; i < count; ++i) p[i * page] = 0;
+  }
+  p[nbytes - 1] = 0;
+  Py_END_ALLOW_THREADS
+  Py_RETURN_NONE;
+}
+
 PyMethodDef kMethods[] = {
     {"create", create, METH_VARARGS, "create(serialized_model: bytes) -> stepper"},
     {"set_damping", set_damping, METH_VARARGS, "set_damping(stepper, damping) -> None"},
@@ -513,6 +546,8 @@ PyMethodDef kMethods[] = {
     {"impact", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)(void)>(impact)),
      METH_FASTCALL,
      "impact(stepper, x, normal | 0, e, contact_tol, singular_tol, out) -> status"},
+    {"touch", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)(void)>(touch)),
+     METH_FASTCALL, "touch(address, nbytes, threads) -> None (first-touch page faults)"},
     {nullptr, nullptr, 0, nullptr}};
 
 PyModuleDef kModule = {PyModuleDef_HEAD_INIT, "_native", "Native RK4 step (Pinocchio ABA).",

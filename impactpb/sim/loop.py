@@ -18,11 +18,16 @@ largest joint speed, in C++; the numpy :class:`~.integrate.SingleRK4` and
 ``evaluate_stacked`` and the controller's ``torque_unchecked``
 (:data:`~impactpb.control.base.UNCHECKED_TORQUE`) when they have them, one divergence test
 on numbers the step already returned; ``Trajectory.meta["rk4_backend"]`` says which back
-end ran. A batch runs one vectorised RK4 step through ``pin.abaInParallel`` for all robots
-(threads adapted at run time, :class:`~.integrate.ThreadTuner`) and hands only the robots
-that may have an event in that step to the per-robot hybrid stepper (no Python loop over
-the other robots). Both paths use the same arithmetic for a given robot (the event search
-re-integrates with the same back end), so a batch reproduces single runs to round-off.
+end ran. A batch runs the RK4 step, tip gap and Hermite dip test of all robots in one
+C++ call (:class:`~impactpb.sim.native.NativeBatchStep`, OpenMP threads over the robots,
+each robot bitwise its single step; without the extension one vectorised numpy RK4 step
+through ``pin.abaInParallel`` and :class:`~.kinematics.BatchTipGap`), threads adapted at run
+time (:class:`~.integrate.ThreadTuner`), the reference's ``evaluate_batch_qv`` when it has
+one, and hands only the robots that may have an event in that step to the per-robot hybrid
+stepper (no Python loop over the other robots). Both paths use the same arithmetic for a
+given robot (the event search re-integrates with the same back end, and the impact law is
+:class:`~impactpb.sim.native.NativeImpact` in both), so a batch reproduces single runs to
+round-off (bitwise with the native back end and a plane).
 
 Event order in a batch: the robots flagged in a step are handled one after the other in
 index order, each over the whole step at its own event times; ``end_cycle`` calls of
@@ -56,6 +61,7 @@ from impactpb.control.base import UNCHECKED_TORQUE, torque_function
 from impactpb.errors import ConfigError, ImpactPBError, PenetrationError, SimulationError
 from impactpb.impact import ImpactResult
 from impactpb.reference import PHASE_TOL, Reference
+from impactpb.robot import default_threads
 from impactpb.sim import native
 from impactpb.sim.events import hermite_lower_bound, hermite_lower_bound_batch
 from impactpb.sim.hybrid import HybridStepper
@@ -234,7 +240,11 @@ class _Run:
                 f"{settings.duration:g} s would take {log_bytes / 1e9:.1f} GB (limit "
                 f"{MAX_LOG_BYTES / 1e9:.0f} GB); use sim.log_every >= {every}",
             )
-        self.recorder = Recorder(n, batch, self.batched, logged)
+        # a batch's log pages are faulted in by as many threads as its dynamics use
+        prefault_threads = 1 if not self.batched else (
+            settings.threads if settings.threads is not None else default_threads(batch)
+        )
+        self.recorder = Recorder(n, batch, self.batched, logged, prefault_threads)
         self.stepper = HybridStepper(plant, settings, batch, self)
         self.gap_single = TipGap(robot, plant.surface)
 

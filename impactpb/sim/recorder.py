@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from impactpb.sim.log_memory import carve, carve_size, log_arenas
 from impactpb.sim.trajectory import ROW_TICK, Trajectory
 
 __all__ = ["Recorder"]
@@ -30,7 +31,12 @@ class Recorder:
         n_rows: Number of tick rows the run will log (exact for a batch, a hint otherwise).
     """
 
-    def __init__(self, n: int, batch_size: int, batched: bool, n_rows: int) -> None:
+    #: bytes of log rows whose pages are faulted in per :meth:`_prefault` call (batch)
+    PREFAULT_BYTES = 8 << 20
+
+    def __init__(
+        self, n: int, batch_size: int, batched: bool, n_rows: int, threads: int = 1
+    ) -> None:
         self.n = n
         self.batch_size = batch_size
         self.batched = batched
@@ -45,12 +51,39 @@ class Recorder:
             # row-major (N, B, ...) so that a row is one contiguous write; the trajectory gets
             # the (B, N, ...) transposed views (no copy). Every row writes every field, so
             # the buffers need no initialisation.
+            # The arrays are carved from an arena of the process-wide log cache
+            # (:mod:`~.log_memory`): a sweep's next run reuses the memory of a finished
+            # one, already mapped.
             shape = (n_rows, batch_size)
-            self._vec = {
-                name: np.empty((*shape, n)) for name in ("q", "v", "tau", "q_d", "v_d")
-            }
-            self._sca = {name: np.empty(shape) for name in ("sdf", "phase", "force")}
-            self._contact = np.zeros(shape, dtype=bool)
+            vec_names = ("q", "v", "tau", "q_d", "v_d")
+            sca_names = ("sdf", "phase", "force")
+            layout: list[tuple[tuple[int, ...], type]] = [
+                *(((*shape, n), np.float64) for _ in vec_names),
+                *((shape, np.float64) for _ in sca_names),
+                (shape, np.bool_),
+            ]
+            arena = log_arenas().take(carve_size(layout))
+            arrays = carve(arena, layout)
+            self._vec = dict(zip(vec_names, arrays[:5], strict=True))
+            self._sca = dict(zip(sca_names, arrays[5:8], strict=True))
+            self._contact = arrays[8]
+            del arena, arrays
+            # The first write to a fresh page costs a page fault (on a VM that hands freed
+            # memory back to its host, ~10 µs a page: a fifth of a 1024-robot step). With
+            # the native extension the pages of the next rows are faulted in ahead, blocks
+            # of PREFAULT_BYTES, by ``threads`` threads at once (free when the arena was
+            # reused: its pages are mapped).
+            from impactpb.sim import native
+
+            module = native.load()
+            self._touch = None if module is None else module.touch
+            self._touch_threads = max(1, int(threads))
+            arrays = [*self._vec.values(), *self._sca.values(), self._contact]
+            self._row_spans = [(int(a.ctypes.data), int(a.strides[0])) for a in arrays]
+            row_bytes = sum(stride for _, stride in self._row_spans)
+            self._prefault_rows = max(1, self.PREFAULT_BYTES // max(1, row_bytes))
+            self._prefaulted = 0
+            self._n_rows = n_rows
         else:
             # one (cap, 5n) matrix [q | v | tau | q_d | v_d] and Python lists of scalars
             self._mat = np.full((n_rows + 16, 5 * n), np.nan)
@@ -92,6 +125,8 @@ class Recorder:
         """
         k = self.rows
         if self.batched:
+            if k >= self._prefaulted and self._touch is not None:
+                self._prefault(k)
             vec = self._vec
             vec["q"][k] = q
             vec["v"][k] = v
@@ -113,6 +148,15 @@ class Recorder:
         self._t.append(t)
         self._kind.append(kind)
         self.rows = k + 1
+
+    def _prefault(self, k: int) -> None:
+        """Fault in the pages of batch rows ``k`` .. ``k + _prefault_rows`` (not yet written)."""
+        end = min(k + self._prefault_rows, self._n_rows)
+        touch, threads = self._touch, self._touch_threads
+        assert touch is not None
+        for address, stride in self._row_spans:
+            touch(address + k * stride, (end - k) * stride, threads)
+        self._prefaulted = end
 
     def _grow(self) -> FloatArray:
         """Double the single-run row matrix (amortised O(1) appends); returns the new one."""
@@ -230,12 +274,17 @@ class Recorder:
             "kind": np.array(self._kind, dtype=np.int8),
         }
         if self.batched:
-            # views of the recorder's buffers, which nothing else references after build
+            # views of the recorder's buffers (of its log arena: the trajectory keeps it busy)
             for name, arr in self._vec.items():
                 out[name] = arr[:k].transpose(1, 0, 2)
             for name, sarr in self._sca.items():
                 out[name] = sarr[:k].T
             out["in_contact"] = self._contact[:k].T
+            # hand the arena over: from now on only the trajectory's views keep it busy
+            # (a run object caught in a reference cycle must not hold it until the GC runs)
+            self._vec, self._sca = {}, {}
+            self._contact = np.empty((0, 0), dtype=bool)
+            self._touch = None
         else:
             for j, name in enumerate(("q", "v", "tau", "q_d", "v_d")):
                 out[name] = np.ascontiguousarray(self._mat[:k, j * n : (j + 1) * n])
