@@ -40,8 +40,16 @@ def _errors(batch: int) -> tuple[np.ndarray, np.ndarray]:
     return dq, ddq
 
 
-def _compare(single: Trajectory, sliced: Trajectory) -> None:
+def _compare(single: Trajectory, sliced: Trajectory, exact: bool = False) -> None:
+    """Tick rows and impacts equal to 1e-12 (``exact``: bit for bit)."""
     ticks = single.kind == ROW_TICK
+    if exact:
+        for name in ("q", "v", "tau", "q_d", "v_d", "sdf", "phase", "force"):
+            np.testing.assert_array_equal(getattr(single, name)[ticks], getattr(sliced, name),
+                                          err_msg=name)
+        for name in ("impact_t", "impact_v_post", "cycle_times"):
+            np.testing.assert_array_equal(getattr(single, name), getattr(sliced, name),
+                                          err_msg=name)
     assert ticks.sum() == sliced.t.size
     np.testing.assert_array_equal(single.t[ticks], sliced.t)
     for name in ("q", "v", "tau", "q_d", "v_d", "sdf", "phase", "force"):
@@ -91,7 +99,9 @@ def test_batch_of_eight_equals_eight_single_runs(
             settings,
         )
         assert not single.is_batch
-        _compare(single, batch.robot(i))
+        # the native batch step is each robot's single step and the reference's rows are
+        # its single evaluations: bit for bit
+        _compare(single, batch.robot(i), exact=native.available())
 
 
 class _RowwiseReference:
