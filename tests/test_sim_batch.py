@@ -18,7 +18,7 @@ from impactpb.reference import CubicImpactReference, design_cubic_reference
 from impactpb.robot import Robot
 from impactpb.sim import InitialState, Plant, SimSettings, Trajectory, native, simulate
 from impactpb.sim.trajectory import ROW_TICK
-from impactpb.surfaces import Plane
+from impactpb.surfaces import Plane, Sphere
 
 WALL = Plane((-0.2, 0.0, 0.0), (1.0, 0.0, 0.0))
 FloatArray = NDArray[np.float64]
@@ -252,3 +252,22 @@ def test_numpy_batch_back_end_matches_the_native_one(
     for name in ("q", "v", "tau", "sdf", "impact_t", "impact_v_post"):
         np.testing.assert_allclose(getattr(fast, name), getattr(slow, name), rtol=0, atol=1e-11,
                                    err_msg=name)
+
+
+def test_batch_on_a_curved_surface_equals_single_runs(paper_robot: Robot) -> None:
+    """A sphere (evaluated in Python on all tips at once): batch = single runs to 1e-12."""
+    ball = Sphere((-0.5, -0.3, 0.0), 0.3)  # through the paper's impact point, normal +x there
+    reference = design_cubic_reference(
+        paper_robot, ball, [-0.2, -0.3, 0.0], [-0.7, 0.0, 0.0], 1.0, 0.3, [-1.4, -1.9], 0.5
+    ).reference
+    dq, ddq = _errors(4)
+    plant = Plant(paper_robot, ball, 0.5)
+    settings = SimSettings(duration=2.5)
+    ctrl = PassivityPD([5.0, 2.0], [25.0, 4.0])
+    batch = simulate(plant, ctrl, reference, InitialState.from_errors(reference, dq, ddq),
+                     settings)
+    assert batch.impact_count.min() >= 2
+    for i in range(4):
+        single = simulate(plant, ctrl, reference,
+                          InitialState.from_errors(reference, dq[i], ddq[i]), settings)
+        _compare(single, batch.robot(i))

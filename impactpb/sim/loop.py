@@ -588,10 +588,12 @@ class _Run:
         need |= ~st.armed
         need &= self.alive
         f0, fd0 = self.f, self.fd
+        # on a plane the native batch's gaps are TipGap's numbers (bitwise): hand them over;
+        # otherwise the event search evaluates them as a single run does
+        exact_gaps = nb is not None and nb.plane is not None
         for i in np.flatnonzero(need):
             self.event_steps += 1
-            # the native batch's gaps are TipGap's numbers (bitwise): hand them over
-            gaps = None if nb is None else (
+            gaps = None if not exact_gaps else (
                 float(f0[i]), float(fd0[i]), float(f_next[i]), float(fd_next[i])
             )
             try:
