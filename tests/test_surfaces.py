@@ -103,7 +103,12 @@ def _assume_smooth_near(name: str, x: np.ndarray, radius: float) -> None:
     an unsatisfiable test rather than pass.)
     """
     if name not in ANALYTIC:
-        return  # the FromFunction test surfaces are smooth
+        # the FromFunction test surfaces are smooth, but the ellipsoid function has a
+        # critical point at its centre, where its level sets (and their normals) turn
+        # arbitrarily fast: stay where the scaled radius is >= 0.3 (f >= 0.09 - 1)
+        if name == "function_ellipsoid":
+            assume(float(_ellipsoid(x)) >= -0.91)
+        return
     s = ALL[name]
     stencil = x + radius * np.concatenate([np.eye(3), -np.eye(3)])
     assume(float(np.max(np.linalg.norm(s.normal(stencil) - s.normal(x), axis=-1))) < 1e-3)
