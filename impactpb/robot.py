@@ -86,6 +86,28 @@ def usable_cores() -> int:
         return max(1, os.cpu_count() or 1)
 
 
+_forked_child = False
+
+
+def _after_fork_in_child() -> None:
+    global _forked_child
+    _forked_child = True
+
+
+os.register_at_fork(after_in_child=_after_fork_in_child)
+
+
+def clamp_threads(threads: int) -> int:
+    """``threads``, or 1 in a process forked from another (``multiprocessing`` "fork").
+
+    GNU OpenMP (``pin.abaInParallel`` and the native batch step run on it) is not
+    fork-safe: a forked child whose parent ran a parallel region hangs in its first own
+    one. Forked workers therefore run single-threaded; a sweep that wants multi-threaded
+    workers starts them with the "spawn" or "forkserver" method.
+    """
+    return 1 if _forked_child else int(threads)
+
+
 def default_threads(batch_size: int) -> int:
     """Default thread count of ``pin.abaInParallel`` for a batch of ``batch_size`` robots.
 
@@ -98,7 +120,7 @@ def default_threads(batch_size: int) -> int:
     when ``SimSettings.threads`` is None (:class:`impactpb.sim.integrate.ThreadTuner`);
     the results do not depend on the thread count (each robot's ABA is computed alone).
     """
-    cores = usable_cores()
+    cores = clamp_threads(usable_cores())
     if batch_size < 256 or cores <= 1:
         return 1
     return max(1, min(cores, batch_size // 128))
@@ -560,7 +582,7 @@ class Robot:
             count = int(threads)
         else:
             raise InputError(f"threads: expected a positive integer or None, got {threads!r}")
-        count = min(count, int(batch_size))
+        count = clamp_threads(min(count, int(batch_size)))
         pool = self._pools.get(count)
         if pool is None:
             pool = BatchPool(pool=pin.ModelPool(self._model, count), threads=count)

@@ -271,3 +271,29 @@ def test_batch_on_a_curved_surface_equals_single_runs(paper_robot: Robot) -> Non
         single = simulate(plant, ctrl, reference,
                           InitialState.from_errors(reference, dq[i], ddq[i]), settings)
         _compare(single, batch.robot(i))
+
+
+_FORKED: dict[str, tuple[Robot, CubicImpactReference]] = {}  # inherited by forked workers
+
+
+def _forked_batch(_: int) -> tuple[int, int]:
+    robot, reference = _FORKED["setup"]
+    dq, ddq = _errors(300)
+    traj = simulate(Plant(robot, WALL, 0.5), PassivityPD([5.0, 2.0], [25.0, 4.0]), reference,
+                    InitialState.from_errors(reference, dq, ddq),
+                    SimSettings(duration=0.3, threads=2))
+    return int(traj.meta["threads"]), int(traj.n_robots)
+
+
+def test_a_forked_worker_runs_batches_single_threaded(
+    paper_robot: Robot, paper_setup: CubicImpactReference
+) -> None:
+    """GNU OpenMP hangs in a forked child after the parent used it: workers run 1 thread."""
+    import multiprocessing
+
+    _FORKED["setup"] = (paper_robot, paper_setup)  # a Robot with its pools does not pickle
+    parent_threads, _ = _forked_batch(0)  # a parallel region in the parent
+    assert parent_threads == 2
+    with multiprocessing.get_context("fork").Pool(2) as pool:
+        results = pool.map_async(_forked_batch, [0, 1]).get(timeout=120)
+    assert results == [(1, 300), (1, 300)]

@@ -317,7 +317,7 @@ class NativeBatchStep:
         threads: int | None,
         margin: float,
     ) -> None:
-        from impactpb.robot import default_threads
+        from impactpb.robot import clamp_threads, default_threads
         from impactpb.sim.events import HERMITE_H1_MAX
         from impactpb.sim.integrate import ThreadTuner
         from impactpb.sim.kinematics import plane_coefficients
@@ -329,7 +329,7 @@ class NativeBatchStep:
         self.n = int(robot.n)
         self.batch_size = batch
         count = default_threads(batch) if threads is None else int(threads)
-        self.threads = max(1, min(count, batch))
+        self.threads = clamp_threads(max(1, min(count, batch)))  # 1 in a forked child
         self.tuner = ThreadTuner(self.threads) if threads is None and self.threads > 1 else None
         self._stepper = module.create(robot.model.saveToString().encode())
         module.set_damping(self._stepper, tuple(float(d) for d in robot.damping))
