@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import zipfile
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+import impactpb.sim.trajectory as trajectory_module
 from impactpb.control import ZeroTorque
 from impactpb.robot import Robot
 from impactpb.sim import InitialState, Plant, SimSettings, Trajectory, simulate
@@ -128,6 +130,25 @@ def test_save_load_round_trip(
     _assert_same(traj, Trajectory.load(path))  # the file itself also works
     if traj.is_batch:
         _assert_same(traj.robot(2), back.robot(2))
+
+
+def test_save_compresses_small_payloads_and_stores_large_ones(
+    batch: Trajectory, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    payload = sum(a.nbytes for a in batch.arrays().values())
+    sizes = {}
+    for name, compress in (("auto", None), ("stored", False), ("zipped", True)):
+        path = batch.save(tmp_path / name, compress=compress)
+        sizes[name] = path.stat().st_size
+        _assert_same(batch, Trajectory.load(path))
+    assert sizes["stored"] > payload > sizes["zipped"]
+    assert sizes["auto"] == sizes["zipped"]  # this payload is below COMPRESS_MAX_BYTES
+    with zipfile.ZipFile(tmp_path / "stored" / FILE_NAME) as z:
+        assert {i.compress_type for i in z.infolist()} == {zipfile.ZIP_STORED}
+    monkeypatch.setattr(trajectory_module, "COMPRESS_MAX_BYTES", payload / 2)
+    large = batch.save(tmp_path / "large")  # above the limit: stored, fast
+    assert large.stat().st_size == sizes["stored"]
+    _assert_same(batch, Trajectory.load(large))
 
 
 def test_load_rejects_foreign_files(tmp_path: Path) -> None:

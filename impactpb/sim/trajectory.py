@@ -90,6 +90,8 @@ ROW_LANDING = 4
 
 FILE_NAME = "trajectory.npz"
 FORMAT_VERSION = 1
+#: :meth:`Trajectory.save` compresses payloads up to this size [bytes] by default.
+COMPRESS_MAX_BYTES = 64e6
 
 _ROW_VECTORS = ("q", "v", "tau", "q_d", "v_d")
 _ROW_SCALARS = ("sdf", "phase", "in_contact", "force")
@@ -267,11 +269,15 @@ class Trajectory:
         """All arrays by name (the npz content without ``meta``)."""
         return {f.name: getattr(self, f.name) for f in fields(self) if f.name != "meta"}
 
-    def save(self, directory: str | Path) -> Path:
+    def save(self, directory: str | Path, compress: bool | None = None) -> Path:
         """Write ``directory/trajectory.npz`` (created with its parents if needed).
 
         Args:
             directory: Output directory.
+            compress: zlib-compress the arrays (``np.savez_compressed``). None: when they
+                total at most :data:`COMPRESS_MAX_BYTES`. Logged floats compress poorly
+                (a 256-robot, 20 s batch: 539 MB stored, 455 MB compressed, 11× slower
+                to write), so large batches are stored; :meth:`load` reads both.
 
         Returns:
             The path of the written file.
@@ -283,8 +289,13 @@ class Trajectory:
         meta["format_version"] = FORMAT_VERSION
         payload = dict(self.arrays())
         payload["meta"] = np.array(json.dumps(meta, default=_json_default, allow_nan=True))
+        if compress is None:
+            compress = sum(int(np.asarray(a).nbytes) for a in payload.values()) <= (
+                COMPRESS_MAX_BYTES
+            )
+        writer = np.savez_compressed if compress else np.savez
         with open(path, "wb") as fh:
-            np.savez_compressed(fh, **payload)  # type: ignore[arg-type]
+            writer(fh, **payload)  # type: ignore[arg-type]
         return path
 
     @classmethod
