@@ -471,9 +471,13 @@ def _band(values: FloatArray, lo: float = 10.0, hi: float = 90.0
           ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Median and percentile band over axis 0, ignoring NaN (columns of NaN stay NaN)."""
     out = np.full((3, values.shape[1]), np.nan)
-    ok = np.any(np.isfinite(values), axis=0)
-    if np.any(ok):
-        out[:, ok] = np.nanpercentile(values[:, ok], [50.0, lo, hi], axis=0)
+    finite = np.isfinite(values)
+    whole = np.all(finite, axis=0)  # the common case: np.percentile, vectorised (fast)
+    if np.any(whole):
+        out[:, whole] = np.percentile(values[:, whole], [50.0, lo, hi], axis=0)
+    partial = np.any(finite, axis=0) & ~whole  # columns with failed robots: nanpercentile
+    if np.any(partial):
+        out[:, partial] = np.nanpercentile(values[:, partial], [50.0, lo, hi], axis=0)
     return out[0], out[1], out[2]
 
 
