@@ -1,10 +1,13 @@
-// Native RK4 step of one robot for impactpb's B = 1 hot path.
+// Native hot paths of impactpb's simulator.
 //
-// One call integrates one RK4 step of q̈ = ABA(q, q̇, τ − D q̇) (eq. (3)) with Pinocchio's
-// C++ ABA (WORLD convention, the variant pin.aba and pin.abaInParallel run), so that the
-// four ABA calls of a step cost one Python call instead of four plus ~20 numpy operations.
-// The arithmetic is element for element that of impactpb.sim.integrate.SingleRK4 (compiled
-// with -ffp-contract=off, no FMA), so both back ends give bitwise identical trajectories.
+// step/step_gap: one call integrates one RK4 step of q̈ = ABA(q, q̇, τ − D q̇) (eq. (3))
+// with Pinocchio's C++ ABA (WORLD convention, the variant pin.aba and pin.abaInParallel
+// run), so that the four ABA calls of a step cost one Python call instead of four plus ~20
+// numpy operations. The arithmetic is element for element that of
+// impactpb.sim.integrate.SingleRK4 (compiled with -ffp-contract=off, no FMA), so both back
+// ends give bitwise identical free flight.
+// batch_step_gap: the same step, tip gap and event test for every robot of a batch
+// (OpenMP). impact: the impact law of eq. (6). touch: first-touch page faults of a log.
 //
 // The model arrives as Pinocchio's own serialisation (pin.Model.saveToString()), so this
 // module never touches a boost.python object.
