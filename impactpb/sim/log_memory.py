@@ -12,13 +12,15 @@ Safety: the trajectory's arrays are numpy views of an :class:`LogArenas` arena (
 (``sys.getrefcount``; a view of a view still refers to the arena). A trajectory the user
 keeps keeps its arena busy; copies (``np.array``, ``Trajectory.save``/``load``) do not.
 
-Memory held: at most :data:`CACHE_BYTES` of arenas no trajectory uses (the largest free
-ones are released first when a new arena would exceed it); :func:`clear_log_cache`
-releases every free arena now.
+Memory held: the cached arenas total at most :data:`CACHE_BYTES` (6 GB, at most a quarter
+of the RAM; the largest free ones are released first when a new arena would exceed it);
+:func:`clear_log_cache` releases every free arena now.
 """
 
 from __future__ import annotations
 
+import math
+import os
 import sys
 import threading
 
@@ -27,8 +29,17 @@ from numpy.typing import NDArray
 
 __all__ = ["CACHE_BYTES", "LogArenas", "clear_log_cache", "log_arenas"]
 
-#: Largest total size [bytes] of the arenas the cache keeps (busy and free).
-CACHE_BYTES = 6e9
+def _physical_memory() -> float:
+    """Physical memory of the machine [bytes] (inf when unknown)."""
+    try:
+        return float(os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    except (AttributeError, OSError, ValueError):  # pragma: no cover - not POSIX
+        return math.inf
+
+
+#: Largest total size [bytes] of the arenas the cache keeps (busy and free): 6 GB, at
+#: most a quarter of the physical memory.
+CACHE_BYTES = min(6e9, 0.25 * _physical_memory())
 #: Alignment of every carved array [bytes] (cache line).
 _ALIGN = 64
 
