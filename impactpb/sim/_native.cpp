@@ -316,16 +316,8 @@ PyObject* step_gap(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
 // descheduled thread delays at most its current chunk), with the GIL released. Every robot
 // gets the arithmetic of a single step() call, so any thread count gives the same bits.
 PyObject* batch_step_gap(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
-  if (nargs != 17) {
-    PyErr_SetString(PyExc_TypeError, "batch_step_gap expects 17 arguments");
-    return nullptr;
-  }
-  Stepper* s = unwrap(args[0]);
+  Stepper* s = tip_stepper(args, nargs, 17, "batch_step_gap");
   if (s == nullptr) return nullptr;
-  if (s->frame < 0) {
-    PyErr_SetString(PyExc_RuntimeError, "set_tip was not called");
-    return nullptr;
-  }
   const long threads_arg = PyLong_AsLong(args[1]);
   const Py_ssize_t batch = PyLong_AsSsize_t(args[2]);
   auto* q0 = static_cast<const double*>(PyLong_AsVoidPtr(args[3]));
@@ -429,16 +421,8 @@ PyObject* batch_step_gap(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
 // (|Jn| <= singular_tol |J|_F); 3 M not positive definite. On a non-zero status the caller
 // runs the numpy ImpactLaw, which raises the typed error with its message.
 PyObject* impact(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
-  if (nargs != 7) {
-    PyErr_SetString(PyExc_TypeError, "impact expects 7 arguments");
-    return nullptr;
-  }
-  Stepper* s = unwrap(args[0]);
+  Stepper* s = tip_stepper(args, nargs, 7, "impact");
   if (s == nullptr) return nullptr;
-  if (s->frame < 0) {
-    PyErr_SetString(PyExc_RuntimeError, "set_tip was not called");
-    return nullptr;
-  }
   auto* x = static_cast<const double*>(PyLong_AsVoidPtr(args[1]));
   auto* normal = static_cast<const double*>(PyLong_AsVoidPtr(args[2]));
   const double e = PyFloat_AsDouble(args[3]);
