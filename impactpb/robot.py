@@ -126,6 +126,16 @@ def default_threads(batch_size: int) -> int:
     return max(1, min(cores, batch_size // 128))
 
 
+def resolve_threads(batch_size: int, threads: int | None) -> int:
+    """Threads a batch of ``batch_size`` robots runs with (``SimSettings.threads``).
+
+    ``threads`` (None: :func:`default_threads`), never more than the robots, and 1 in a
+    forked child (:func:`clamp_threads`). Arguments are assumed valid (positive).
+    """
+    count = default_threads(batch_size) if threads is None else int(threads)
+    return clamp_threads(max(1, min(count, int(batch_size))))
+
+
 class Robot:
     """A fixed-base arm with a tip frame (see the module docstring).
 
@@ -576,13 +586,9 @@ class Robot:
         """
         if not isinstance(batch_size, (int, np.integer)) or batch_size < 1:
             raise InputError(f"batch_size: expected a positive integer, got {batch_size!r}")
-        if threads is None:
-            count = default_threads(int(batch_size))
-        elif isinstance(threads, (int, np.integer)) and threads >= 1:
-            count = int(threads)
-        else:
+        if threads is not None and not (isinstance(threads, (int, np.integer)) and threads >= 1):
             raise InputError(f"threads: expected a positive integer or None, got {threads!r}")
-        count = clamp_threads(min(count, int(batch_size)))
+        count = resolve_threads(int(batch_size), threads)
         pool = self._pools.get(count)
         if pool is None:
             pool = BatchPool(pool=pin.ModelPool(self._model, count), threads=count)

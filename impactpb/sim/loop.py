@@ -61,7 +61,7 @@ from impactpb.control.base import UNCHECKED_TORQUE, torque_function
 from impactpb.errors import ConfigError, ImpactPBError, PenetrationError, SimulationError
 from impactpb.impact import ImpactResult
 from impactpb.reference import PHASE_TOL, Reference
-from impactpb.robot import clamp_threads, default_threads
+from impactpb.robot import resolve_threads
 from impactpb.sim import native
 from impactpb.sim.events import hermite_lower_bound, hermite_lower_bound_batch
 from impactpb.sim.hybrid import HybridStepper
@@ -241,9 +241,7 @@ class _Run:
                 f"{MAX_LOG_BYTES / 1e9:.0f} GB); use sim.log_every >= {every}",
             )
         # a batch's log pages are faulted in by as many threads as its dynamics use
-        prefault_threads = 1 if not self.batched else clamp_threads(
-            settings.threads if settings.threads is not None else default_threads(batch)
-        )
+        prefault_threads = resolve_threads(batch, settings.threads) if self.batched else 1
         self.recorder = Recorder(n, batch, self.batched, logged, prefault_threads)
         self.stepper = HybridStepper(plant, settings, batch, self)
         self.gap_single = TipGap(robot, plant.surface)

@@ -32,6 +32,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from impactpb.sim.events import HERMITE_H1_MAX, hermite_lower_bound_batch
+from impactpb.sim.kinematics import plane_coefficients
+
 if TYPE_CHECKING:  # pragma: no cover
     from impactpb.impact import ImpactLaw, ImpactResult
     from impactpb.robot import Robot
@@ -148,6 +151,34 @@ def backend() -> str:
     return "native" if available() else f"numpy ({_load_error})"
 
 
+Plane4 = tuple[float, float, float, float]
+
+
+def _new_stepper(
+    robot: Robot, surface: Surface | None
+) -> tuple[ModuleType, object, Plane4 | None]:
+    """A stepper of ``robot`` with its damping, and its tip frame when ``surface`` is given.
+
+    A :class:`~impactpb.surfaces.Plane` is also handed over as its coefficients.
+
+    Returns:
+        ``(extension module, stepper, plane coefficients or None)``.
+
+    Raises:
+        RuntimeError: The extension is not built.
+    """
+    module = load()
+    if module is None:
+        raise RuntimeError(f"the native RK4 back end is {_load_error}")
+    stepper = module.create(robot.model.saveToString().encode())
+    module.set_damping(stepper, tuple(float(d) for d in robot.damping))
+    plane = None
+    if surface is not None:
+        plane = plane_coefficients(surface)
+        module.set_tip(stepper, int(robot.tip_frame_id), plane)
+    return module, stepper, plane
+
+
 class NativeRK4:
     """One robot's free RK4 step in C++ (drop-in for ``SingleRK4``), and its tip gap.
 
@@ -175,12 +206,8 @@ class NativeRK4:
     )
 
     def __init__(self, robot: Robot, surface: Surface | None = None) -> None:
-        module = load()
-        if module is None:
-            raise RuntimeError(f"the native RK4 back end is {_load_error}")
+        module, self._stepper, self.plane = _new_stepper(robot, surface)
         self.n = int(robot.n)
-        self._stepper = module.create(robot.model.saveToString().encode())
-        module.set_damping(self._stepper, tuple(float(d) for d in robot.damping))
         self._step = module.step
         self._gap = module.gap
         self._tau = np.zeros(self.n)
@@ -189,12 +216,6 @@ class NativeRK4:
         self._tip = np.zeros(6)
         self._tip_address = int(self._tip.ctypes.data)
         self.surface = surface
-        self.plane: tuple[float, float, float, float] | None = None
-        if surface is not None:
-            from impactpb.sim.kinematics import plane_coefficients
-
-            self.plane = plane_coefficients(surface)
-            module.set_tip(self._stepper, int(robot.tip_frame_id), self.plane)
         self.raw = SimpleNamespace(
             stepper=self._stepper, step=module.step, step_gap=module.step_gap, gap=module.gap,
             tip=self._tip, tip_address=self._tip_address,
@@ -212,8 +233,6 @@ class NativeRK4:
             entry = (buf, int(buf.z.ctypes.data), int(buf.a.ctypes.data))
             self._addresses[id(buf)] = entry
         return entry
-
-    _address = address
 
     def step(self, b0: StateBuffer, tau: np.ndarray, h: float, b1: StateBuffer) -> None:
         """One step of length ``h`` [s] from ``b0`` into ``b1`` under the held ``tau`` [N·m].
@@ -317,24 +336,15 @@ class NativeBatchStep:
         threads: int | None,
         margin: float,
     ) -> None:
-        from impactpb.robot import clamp_threads, default_threads
-        from impactpb.sim.events import HERMITE_H1_MAX
+        from impactpb.robot import resolve_threads
         from impactpb.sim.integrate import ThreadTuner
-        from impactpb.sim.kinematics import plane_coefficients
 
-        module = load()
-        if module is None:
-            raise RuntimeError(f"the native RK4 back end is {_load_error}")
+        module, self._stepper, self.plane = _new_stepper(robot, surface)
         batch = int(batch_size)
         self.n = int(robot.n)
         self.batch_size = batch
-        count = default_threads(batch) if threads is None else int(threads)
-        self.threads = clamp_threads(max(1, min(count, batch)))  # 1 in a forked child
+        self.threads = resolve_threads(batch, threads)  # 1 in a forked child
         self.tuner = ThreadTuner(self.threads) if threads is None and self.threads > 1 else None
-        self._stepper = module.create(robot.model.saveToString().encode())
-        module.set_damping(self._stepper, tuple(float(d) for d in robot.damping))
-        self.plane = plane_coefficients(surface)
-        module.set_tip(self._stepper, int(robot.tip_frame_id), self.plane)
         self.surface = surface
         self._call = module.batch_step_gap
         self._h1 = float(HERMITE_H1_MAX)
@@ -402,8 +412,6 @@ class NativeBatchStep:
         if tuner is not None:
             tuner.record(perf_counter() - start)
         if self.tip is not None:
-            from impactpb.sim.events import hermite_lower_bound_batch
-
             tip = self.tip
             dist, nrm = self.surface.distance_and_normal(tip[:, :3])
             f1[:] = dist
@@ -436,18 +444,12 @@ class NativeImpact:
 
     def __init__(self, law: ImpactLaw) -> None:
         from impactpb.impact import SINGULAR_TOL
-        from impactpb.sim.kinematics import plane_coefficients
 
-        module = load()
-        if module is None:
-            raise RuntimeError(f"the native RK4 back end is {_load_error}")
         robot = law.robot
+        module, self._stepper, self.plane = _new_stepper(robot, law.surface)
         self.law = law
         self.n = int(robot.n)
         self.surface = law.surface
-        self.plane = plane_coefficients(law.surface)
-        self._stepper = module.create(robot.model.saveToString().encode())
-        module.set_tip(self._stepper, int(robot.tip_frame_id), self.plane)
         self._impact = module.impact
         self._gap = module.gap
         self._out = np.zeros(self.n + 9)
