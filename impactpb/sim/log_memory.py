@@ -121,33 +121,44 @@ class LogArenas:
             return released
 
 
-def carve(
-    arena: NDArray[np.uint8], shapes: list[tuple[tuple[int, ...], type]]
-) -> list[NDArray[np.generic]]:
+Layout = list[tuple[tuple[int, ...], type]]
+
+
+Span = tuple[int, int, tuple[int, ...], "np.dtype[np.generic]"]
+
+
+def _spans(shapes: Layout) -> tuple[list[Span], int]:
+    """Each array's ``(offset, size [bytes], shape, dtype)``, and the bytes of the layout.
+
+    Offsets are 64-byte aligned.
+    """
+    spans: list[Span] = []
+    offset = 0
+    for shape, dtype in shapes:
+        dt = np.dtype(dtype)
+        size = int(np.prod(shape, dtype=np.int64)) * dt.itemsize
+        spans.append((offset, size, shape, dt))
+        offset += -(-size // _ALIGN) * _ALIGN
+    return spans, offset
+
+
+def carve_size(shapes: Layout) -> int:
+    """Bytes :func:`carve` needs for ``shapes``."""
+    return _spans(shapes)[1]
+
+
+def carve(arena: NDArray[np.uint8], shapes: Layout) -> list[NDArray[np.generic]]:
     """C-contiguous arrays of the given ``(shape, dtype)`` laid out in ``arena`` (views).
 
     Raises:
         ValueError: The arena is too small (see :func:`carve_size`).
     """
     out: list[NDArray[np.generic]] = []
-    offset = 0
-    for shape, dtype in shapes:
-        dt = np.dtype(dtype)
-        size = int(np.prod(shape, dtype=np.int64)) * dt.itemsize
+    for offset, size, shape, dt in _spans(shapes)[0]:
         if offset + size > arena.nbytes:
             raise ValueError("arena too small for the log")
         out.append(arena[offset : offset + size].view(dt).reshape(shape))
-        offset += -(-size // _ALIGN) * _ALIGN
     return out
-
-
-def carve_size(shapes: list[tuple[tuple[int, ...], type]]) -> int:
-    """Bytes :func:`carve` needs for ``shapes``."""
-    total = 0
-    for shape, dtype in shapes:
-        size = int(np.prod(shape, dtype=np.int64)) * np.dtype(dtype).itemsize
-        total += -(-size // _ALIGN) * _ALIGN
-    return total
 
 
 _ARENAS = LogArenas()

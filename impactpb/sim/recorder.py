@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from impactpb.sim.log_memory import carve, carve_size, log_arenas
+from impactpb.sim.log_memory import Layout, carve, carve_size, log_arenas
 from impactpb.sim.trajectory import ROW_TICK, Trajectory
 
 __all__ = ["Recorder"]
@@ -57,7 +57,7 @@ class Recorder:
             shape = (n_rows, batch_size)
             vec_names = ("q", "v", "tau", "q_d", "v_d")
             sca_names = ("sdf", "phase", "force")
-            layout: list[tuple[tuple[int, ...], type]] = [
+            layout: Layout = [
                 *(((*shape, n), np.float64) for _ in vec_names),
                 *((shape, np.float64) for _ in sca_names),
                 (shape, np.bool_),
