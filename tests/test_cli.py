@@ -15,22 +15,11 @@ from typing import Any
 import numpy as np
 import pytest
 import yaml
+from config_data import DATA, PASSIVE, VALID, raw_valid
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from impactpb.cli import main
-
-REPO = Path(__file__).resolve().parent.parent
-DATA = Path(__file__).resolve().parent / "data" / "configs"
-VALID = DATA / "valid_2link.yaml"
-PASSIVE = REPO / "configs" / "passive_2link.yaml"
-URDF = REPO / "robots" / "uemura_2link.urdf"
-
-
-def raw_valid() -> dict[str, Any]:
-    raw = yaml.safe_load(VALID.read_text())
-    raw["robot"]["urdf"] = str(URDF)
-    return raw
 
 
 def run_cli(args: list[str]) -> tuple[int, str, str]:

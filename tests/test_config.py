@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 import pytest
 import yaml
+from config_data import DATA, PASSIVE, URDF, VALID, raw_valid
 from pydantic import BaseModel
 
 from impactpb import config_schema
@@ -23,19 +24,6 @@ from impactpb.config import (
 )
 from impactpb.config_schema import ExperimentConfig
 from impactpb.errors import ConfigError, InputError, PenetrationError, ReferenceError, URDFError
-
-REPO = Path(__file__).resolve().parent.parent
-DATA = Path(__file__).resolve().parent / "data" / "configs"
-VALID = DATA / "valid_2link.yaml"
-PASSIVE = REPO / "configs" / "passive_2link.yaml"
-URDF = REPO / "robots" / "uemura_2link.urdf"
-
-
-def raw_valid() -> dict[str, Any]:
-    """The valid test config with an absolute URDF path (so it can be written anywhere)."""
-    raw = yaml.safe_load(VALID.read_text())
-    raw["robot"]["urdf"] = str(URDF)
-    return raw
 
 
 def write(tmp_path: Path, raw: dict[str, Any], name: str = "exp.yaml") -> Path:

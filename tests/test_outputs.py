@@ -9,13 +9,11 @@ from typing import Any
 
 import numpy as np
 import pytest
+from config_data import VALID
 
 from impactpb import outputs
 from impactpb.config import load_experiment
 from impactpb.errors import InputError, SimulationError
-
-DATA = Path(__file__).resolve().parent / "data" / "configs"
-VALID = DATA / "valid_2link.yaml"
 
 
 def synthetic(n_t: int = 1201, dt: float = 0.01) -> SimpleNamespace:

@@ -1,0 +1,21 @@
+"""Paths of the test configs and the valid test config, shared by the config/CLI tests."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+REPO = Path(__file__).resolve().parent.parent
+DATA = Path(__file__).resolve().parent / "data" / "configs"
+VALID = DATA / "valid_2link.yaml"
+PASSIVE = REPO / "configs" / "passive_2link.yaml"
+URDF = REPO / "robots" / "uemura_2link.urdf"
+
+
+def raw_valid() -> dict[str, Any]:
+    """The valid test config with an absolute URDF path (so it can be written anywhere)."""
+    raw: dict[str, Any] = yaml.safe_load(VALID.read_text())
+    raw["robot"]["urdf"] = str(URDF)
+    return raw
