@@ -24,6 +24,7 @@ from impactpb.errors import (
     ReferenceError,
     SimulationError,
     SurfaceError,
+    UnknownShippedFileError,
     URDFError,
 )
 
@@ -97,6 +98,7 @@ __all__ = [
     "Trajectory",
     "URDFError",
     "Union",
+    "UnknownShippedFileError",
     "ZeroTorque",
     "design_cubic_reference",
     "impact_map",

@@ -5,10 +5,14 @@ Commands::
     impactpb run CONFIG [--out DIR] [--set key=value ...] [--html] [--no-figures]
                         [--quiet] [--viz] [--debug]
     impactpb check CONFIG [--set key=value ...]
+    impactpb configs
     impactpb robots
     impactpb view RUN_DIR [--speed X]
 
-Exit codes (DESIGN.md §6): 0 success; 2 bad input (any
+CONFIG is a YAML file, or the name of a config shipped with the package (``paper_2link``;
+``impactpb configs`` lists them) when no file of that name exists.
+
+Exit codes (``docs/architecture.md``): 0 success; 2 bad input (any
 :class:`~impactpb.errors.InputError`: config, file, YAML, URDF, infeasible reference,
 initial state inside the surface, bad arguments), reported as one line
 ``error: <message>`` on stderr naming the field or file, without a traceback unless
@@ -41,6 +45,9 @@ __all__ = ["build_parser", "main"]
 EXIT_OK = 0
 EXIT_FAILURE = 1
 EXIT_BAD_INPUT = 2
+
+_CONFIG_HELP = ("experiment config: a YAML file, or the name of a shipped config "
+                "(see `impactpb configs`)")
 
 
 # ================================================================================ parser
@@ -77,7 +84,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Simulate CONFIG and write DIR/config.yaml, trajectory.npz, "
         "metrics.json, figures/*.png (and scene.html with --html).",
     )
-    run.add_argument("config", metavar="CONFIG", help="experiment config (YAML)")
+    run.add_argument("config", metavar="CONFIG", help=_CONFIG_HELP)
     run.add_argument("--out", metavar="DIR", type=Path, default=None,
                      help="output directory (default: runs/<config name>)")
     run.add_argument("--set", dest="overrides", metavar="KEY=VALUE", action="append",
@@ -96,10 +103,17 @@ def build_parser() -> argparse.ArgumentParser:
         description="Validate CONFIG, load the robot and design the reference without "
         "simulating; print the reference conditions and the initial state's feasibility.",
     )
-    check.add_argument("config", metavar="CONFIG", help="experiment config (YAML)")
+    check.add_argument("config", metavar="CONFIG", help=_CONFIG_HELP)
     check.add_argument("--set", dest="overrides", metavar="KEY=VALUE", action="append",
                        default=[], help="override a config value (repeatable)")
     check.set_defaults(func=_cmd_check)
+
+    configs = sub.add_parser(
+        "configs", parents=[common], help="list the configs shipped with impactpb",
+        description="List the experiment configs shipped with the package; `impactpb run "
+        "NAME` runs one by name.",
+    )
+    configs.set_defaults(func=_cmd_configs)
 
     robots = sub.add_parser(
         "robots", parents=[common], help="list the loadable example-robot-data arms",
@@ -195,9 +209,14 @@ def _cmd_check(args: argparse.Namespace) -> int:
     built = exp.build()
     cfg = exp.config
     robot = built.robot
-    print(f"config: {args.config} (name {exp.name})")
+    shipped = "" if Path(args.config).exists() else f", shipped: {exp.source}"
+    print(f"config: {args.config} (name {exp.name}{shipped})")
     print(f"robot: {robot.name}, n = {robot.n}, tip frame {robot.tip_frame!r}, "
           f"gravity {_fmt(robot.gravity)} m/s^2")
+    print(f"joints: damping D = {_fmt(robot.damping)} N·m·s/rad, armature "
+          f"{_fmt(robot.armature)} kg·m^2")
+    for line in _ignored_dynamics(robot):
+        print(line)
     print(f"surface: {_describe_surface(built.surface.describe())}")
     print(f"impact: restitution e = {cfg.impact.restitution:g}")
     design = built.design
@@ -233,6 +252,19 @@ def _cmd_check(args: argparse.Namespace) -> int:
           f"{s.substeps} RK4 substep(s) per tick")
     print("ok: the config is valid")
     return EXIT_OK
+
+
+def _ignored_dynamics(robot: Any) -> list[str]:
+    """``ignored: ...`` lines for what the robot description carries but impactpb ignores."""
+    lines = []
+    for joint_id, (name, value) in enumerate(zip(robot.joint_names, robot.urdf_friction), 1):
+        if value != 0.0:
+            # JointModelPX/PY/PZ/PrismaticUnaligned (planar joints are rejected at load)
+            prismatic = robot.model.joints[joint_id].shortname().startswith("JointModelP")
+            unit = "N" if prismatic else "N·m"
+            lines.append(f"ignored: {name} friction {float(value)} {unit} "
+                         "(Coulomb friction is not modelled)")
+    return lines
 
 
 def _describe_controller(c: dict[str, Any]) -> str:
@@ -461,6 +493,40 @@ def _summary(exp: Experiment, metrics: dict[str, Any], out_dir: Path, written: l
     print(f"  outputs: {out_dir}/ ({', '.join(written)})")
 
 
+def _cmd_configs(args: argparse.Namespace) -> int:
+    from impactpb import shipped
+    from impactpb.config import read_config_file
+
+    rows = []
+    for name in shipped.shipped_configs():
+        path = shipped.config_path(name)
+        try:
+            raw, _ = read_config_file(path)
+        except InputError as err:  # a shipped file should never fail; say so, keep listing
+            rows.append((name, f"(unreadable: {err})", "", ""))
+            continue
+        robot, surface, controller = (_section(raw, key)
+                                      for key in ("robot", "surface", "controller"))
+        urdf = robot.get("urdf")
+        arm = Path(str(urdf)).stem if urdf else str(robot.get("example_robot_data", "?"))
+        rows.append((name, arm, str(surface.get("type", "?")), str(controller.get("type", "?"))))
+    width = max((len(r[0]) for r in rows), default=4)
+    arm_width = max((len(r[1]) for r in rows), default=5)
+    print(f"{'name':<{width}}  {'robot':<{arm_width}}  {'surface':<12}  controller")
+    for name, arm, surface_type, controller_type in rows:
+        print(f"{name:<{width}}  {arm:<{arm_width}}  {surface_type:<12}  {controller_type}")
+    print()
+    print(f"in {shipped.config_path(rows[0][0]).parent}" if rows else "no shipped configs")
+    print("run one by name: impactpb run NAME (a file of that name, if any, wins)")
+    return EXIT_OK
+
+
+def _section(raw: dict[str, Any], key: str) -> dict[str, Any]:
+    """``raw[key]`` when it is a mapping, else an empty one (a listing never fails on it)."""
+    value = raw.get(key)
+    return value if isinstance(value, dict) else {}
+
+
 def _cmd_robots(args: argparse.Namespace) -> int:
     from impactpb.robot import Robot
 
@@ -535,7 +601,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(exc.code) if isinstance(exc.code, int) else EXIT_OK
     if getattr(args, "func", None) is None:
         parser.print_help(sys.stderr)
-        _err("a command is required (run, check, robots, view)")
+        _err("a command is required (run, check, configs, robots, view)")
         return EXIT_BAD_INPUT
     try:
         return int(args.func(args))

@@ -1,4 +1,4 @@
-"""Experiments from YAML configs: load, validate, build, run (DESIGN.md §5).
+"""Experiments from YAML configs: load, validate, build, run (``docs/architecture.md``).
 
 An :class:`Experiment` is a validated config (:class:`~impactpb.config_schema.ExperimentConfig`)
 whose paths are absolute and whose defaults are explicit. :meth:`Experiment.build` turns it
@@ -60,6 +60,7 @@ from impactpb.errors import (
     InputError,
     PenetrationError,
     ReferenceError,
+    UnknownShippedFileError,
     URDFError,
 )
 
@@ -77,6 +78,7 @@ __all__ = [
     "load_experiment",
     "parse_overrides",
     "read_config_file",
+    "resolve_config",
 ]
 
 FloatArray = np.ndarray[Any, np.dtype[np.float64]]
@@ -730,15 +732,17 @@ class Experiment:
         Raises:
             URDFError: The URDF is missing or invalid, the tip frame or a locked joint is
                 unknown, or the name is not an example-robot-data arm.
-            ConfigError: The gravity or damping vector does not fit the arm.
+            ConfigError: The gravity, damping or armature vector does not fit the arm.
         """
         from impactpb.robot import Robot
 
         rc = self.config.robot
         locked: Any = rc.locked_joints
         kwargs: dict[str, Any] = {"gravity": tuple(rc.gravity), "locked_joints": locked}
-        if rc.damping is not None:
+        if rc.damping is not None:  # None: the URDF's <dynamics damping> (zero if absent)
             kwargs["damping"] = tuple(rc.damping)
+        if rc.armature is not None:  # None: no armature
+            kwargs["armature"] = tuple(rc.armature)
         try:
             if rc.urdf is not None:
                 return Robot.from_urdf(
@@ -841,6 +845,7 @@ class Experiment:
     def _check_sizes(self, n: int) -> None:
         cfg = self.config
         _check_lengths("robot.damping", cfg.robot.damping, n)
+        _check_lengths("robot.armature", cfg.robot.armature, n)
         ref = cfg.reference
         if ref is not None:
             _check_lengths("reference.q_seed", ref.q_seed, n)
@@ -1044,7 +1049,7 @@ def _robot_field_error(err: URDFError, from_urdf: bool) -> ConfigError | None:
     message names the file, which is what the user must fix.
     """
     msg = err.message
-    for key in ("damping", "gravity", "locked_joints"):
+    for key in ("damping", "armature", "gravity", "locked_joints"):
         if msg.startswith(key + ":") or msg.startswith(key + "."):
             head, _, rest = msg.partition(": ")
             return ConfigError(f"robot.{head}", rest)
@@ -1093,6 +1098,37 @@ def _check_consistency(config: ExperimentConfig) -> None:
                                                        "{dq, ddq}; vary initial.dq or initial.ddq")
 
 
+def resolve_config(path: str | Path) -> Path:
+    """The config file ``path`` names: the file itself, else a shipped config of that name.
+
+    A shipped config (:mod:`impactpb.shipped`, e.g. ``paper_2link``) is used only when no
+    file ``path`` exists and ``path`` is a bare name (no folder part, no suffix or
+    ``.yaml``), so a file in the working directory always wins.
+
+    Args:
+        path: A config file, or the name of a shipped config.
+
+    Returns:
+        The file to read (``path`` unchanged when it is not a shipped name; reading it then
+        reports a missing file).
+
+    Raises:
+        InputError: ``path`` is a bare name that is neither a file nor a shipped config
+            (the message lists the shipped configs).
+    """
+    from impactpb import shipped
+
+    p = Path(path)
+    if p.exists() or len(p.parts) != 1 or p.suffix not in ("", shipped.CONFIG_SUFFIX):
+        return p
+    try:
+        return shipped.config_path(p.name)
+    except UnknownShippedFileError as err:
+        listed = ", ".join(err.available) or "none"
+        raise InputError(f"{p}: no such config file, nor a shipped config of that name "
+                         f"(shipped configs: {listed})") from err
+
+
 def load_experiment(
     path: str | Path,
     overrides: Iterable[str] | None = None,
@@ -1100,7 +1136,9 @@ def load_experiment(
     """Read and validate a YAML experiment config.
 
     Args:
-        path: The config file; relative paths inside it are relative to its folder.
+        path: The config file; relative paths inside it are relative to its folder. A bare
+            name that is not a file (``"paper_2link"``) loads the shipped config of that
+            name (:func:`resolve_config`).
         overrides: ``key=value`` overrides (``--set``), applied before validation.
 
     Returns:
@@ -1110,7 +1148,7 @@ def load_experiment(
         InputError: The file is missing or not valid YAML (the message names the file and
             line), or a field is invalid (a :class:`~impactpb.errors.ConfigError` naming it).
     """
-    p = Path(path)
+    p = resolve_config(path)
     raw, lines = read_config_file(p)
     return Experiment.from_dict(raw, source=p, overrides=overrides, lines=lines)
 

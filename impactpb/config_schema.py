@@ -1,4 +1,4 @@
-"""Pydantic schema of an impactpb experiment config (DESIGN.md §5).
+"""Pydantic schema of an impactpb experiment config (``docs/architecture.md``).
 
 The schema is strict: unknown keys are errors, numbers must be numbers (``"5"`` is not
 ``5``; a YAML ``true`` is not ``1.0``), integers must be integers, NaN and infinity are
@@ -11,7 +11,7 @@ A config is a mapping with the sections
 ========== ==========================================================================
 name        run name (default: the config file's stem); used for ``runs/<name>``
 robot       ``{urdf | example_robot_data, tip_frame, package_dirs, locked_joints,
-            gravity, damping}``
+            gravity, damping, armature}``
 surface     ``{type: plane | sphere | box | cylinder | union | intersection |
             inverted, ...}`` (recursive)
 impact      ``{restitution}`` in [0, 1]
@@ -160,16 +160,23 @@ class RobotConfig(_Strict):
     damping: list[float] | None = Field(
         default=None,
         description="Viscous joint damping, the diagonal of D in eq. (3), one value per "
-        "joint [N·m·s/rad]; null means no damping.",
+        "joint [N·m·s/rad]; null uses the URDF's <dynamics damping> values (zero for a "
+        "joint without one); [0, ...] means no damping.",
+    )
+    armature: list[float] | None = Field(
+        default=None,
+        description="Joint armature (rotor inertia reflected through the gearbox, which "
+        "URDFs omit), added to the diagonal of R(q) in eq. (3), one value per joint "
+        "[kg·m^2]; null means none (zero).",
     )
 
-    @field_validator("damping")
+    @field_validator("damping", "armature")
     @classmethod
-    def _damping_nonnegative(cls, v: list[float] | None) -> list[float] | None:
+    def _nonnegative(cls, v: list[float] | None, info: ValidationInfo) -> list[float] | None:
         if v is not None:
             for i, d in enumerate(v):
                 if d < 0:
-                    raise ValueError(f"damping must be >= 0, got {d:g} at index {i}")
+                    raise ValueError(f"{info.field_name} must be >= 0, got {d:g} at index {i}")
         return v
 
     @field_validator("urdf", "example_robot_data", "tip_frame")
@@ -543,7 +550,7 @@ class InitialConfig(_Strict):
 
 
 class SimConfig(_Strict):
-    """Simulation settings (DESIGN §4 'Digital control')."""
+    """Simulation settings: digital control at control_rate, RK4 substeps, event location."""
 
     duration: float = Field(gt=0, description="Simulated time [s].")
     control_rate: float = Field(

@@ -7,6 +7,7 @@ base class. Each subclass carries the fields that locate the problem.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 
@@ -30,6 +31,23 @@ class ConfigError(InputError):
         self.field = field
         self.message = message
         super().__init__(f"{field}: {message}" if field else message)
+
+
+class UnknownShippedFileError(InputError):
+    """A name is not one of the files shipped with the package (:mod:`impactpb.shipped`).
+
+    Attributes:
+        kind: What was looked up: ``"config"`` or ``"robot"``.
+        name: The name asked for.
+        available: The names that exist, sorted.
+    """
+
+    def __init__(self, kind: str, name: str, available: Sequence[str]) -> None:
+        self.kind = kind
+        self.name = name
+        self.available = tuple(available)
+        listed = ", ".join(self.available) if self.available else "none"
+        super().__init__(f"unknown shipped {kind} {name!r} (available: {listed})")
 
 
 class URDFError(InputError):

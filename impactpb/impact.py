@@ -1,8 +1,8 @@
 """The impact map Φ(q) of eq. (6) and the energy bookkeeping of eq. (7).
 
 At an impact the tip is on the surface (eq. (4)), q is continuous (eq. (5)) and the joint
-velocity jumps, ``q̇⁺ = Φ(q) q̇⁻`` (eq. (6)), with the frictionless Newton-restitution law of
-DESIGN §4 on the normal tip velocity::
+velocity jumps, ``q̇⁺ = Φ(q) q̇⁻`` (eq. (6)), with the frictionless Newton-restitution law on
+the normal tip velocity::
 
     Jn(q) = n(x(q))ᵀ J(q)                         (1, n)  normal Jacobian [m/rad]
     Φ(q)  = I − (1 + e) M⁻¹Jnᵀ (Jn M⁻¹Jnᵀ)⁻¹ Jn     (n, n)
@@ -29,8 +29,7 @@ singular contact (``Jn ≈ 0``: the tip cannot move along the normal) or a mass 
 not positive definite raise :class:`~impactpb.errors.ImpactError`; bad array shapes raise
 :class:`~impactpb.errors.InputError`.
 
-Deviations from docs/interfaces.md, and additions: the contact tolerance of
-:func:`impact_map` is called ``contact_tol`` (interfaces.md wrote ``tol``) and comes with
+Beyond the paper's map: :func:`impact_map` takes a contact tolerance ``contact_tol`` and
 ``check_contact``; :class:`ImpactLaw` also takes ``contact_tol`` and offers
 ``distance_and_rate`` (one pass for event detection), ``impact_map`` and ``normal_drift``
 (``J̇n q̇`` for sustained contact); :class:`ImpactResult` also carries ``effective_mass`` and
@@ -397,7 +396,7 @@ class ImpactLaw:
         """Velocity-product term of the normal acceleration, ``γ = J̇n q̇ = nᵀ J̇ q̇ + ṅᵀ ẋ``.
 
         The normal tip acceleration is ``d/dt (Jn q̇) = Jn q̈ + γ``; sustained contact keeps it
-        at zero, i.e. ``pin.forwardDynamics(model, data, q, v, tau, Jn, γ, 0)`` (DESIGN §4).
+        at zero, i.e. ``pin.forwardDynamics(model, data, q, v, tau, Jn, γ, 0)``.
         ``J̇ q̇`` is the classical acceleration of the tip at q̈ = 0 and ``ṅ`` the surface's
         :meth:`~impactpb.surfaces.Surface.normal_rate` (curvature term, 0 for a plane).
 

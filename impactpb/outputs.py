@@ -1,6 +1,6 @@
 """Run directories: what ``impactpb run CONFIG --out DIR`` writes, and reading it back.
 
-Layout (DESIGN.md §6)::
+Layout (also in ``docs/architecture.md``)::
 
     DIR/config.yaml       the resolved config (absolute paths, every default explicit);
                           ``impactpb run DIR/config.yaml`` reproduces the run bit for bit

@@ -1,11 +1,13 @@
 """Section V reproduction: the paper experiment under both controllers, with and without gravity.
 
-``paper_table()`` runs the four variants of ``configs/paper_2link.yaml`` — repetitive
+``paper_table()`` runs the four variants of the shipped ``paper_2link`` config
+(``impactpb/configs/paper_2link.yaml``, found through :mod:`impactpb.shipped`) — repetitive
 controller (32)-(33) or PD (20) alone, in the vertical plane (gravity along −y) or in the
 horizontal plane (no gravity) — and measures what the paper reports: the tracking error
 after 8 s and 15 s (the paper: large for the first 5 s, converged after 8 s), the impacts,
 the cycles outside assumption (19), and the per-cycle contraction of V(t_si⁺) (eq. (31)).
-``python -m impactpb.reproduction`` prints the table the README shows.
+``python -m impactpb.reproduction`` prints the table the README shows, from any working
+directory (``--list`` prints the config files it runs, without running them).
 """
 
 from __future__ import annotations
@@ -16,13 +18,12 @@ from pathlib import Path
 
 import numpy as np
 
-from impactpb import analysis
+from impactpb import analysis, shipped
 from impactpb.config import load_experiment
 
-_CONFIGS = Path(__file__).resolve().parents[1] / "configs"
-#: The paper configs shipped with the project: repetitive controller, and PD alone.
-PAPER_CONFIG = _CONFIGS / "paper_2link.yaml"
-PAPER_PD_CONFIG = _CONFIGS / "paper_2link_pd.yaml"
+#: The paper configs shipped with the package: repetitive controller, and PD alone.
+PAPER_CONFIG = shipped.config_path("paper_2link")
+PAPER_PD_CONFIG = shipped.config_path("paper_2link_pd")
 #: α of eq. (21) for V when the controller (PD) has none: the paper's α = 5.
 PAPER_ALPHA = 5.0
 
@@ -134,10 +135,17 @@ def main(argv: list[str] | None = None) -> int:
     """Print the Section V table (``python -m impactpb.reproduction``)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
-        "configs", nargs="*", type=Path, default=[PAPER_CONFIG, PAPER_PD_CONFIG]
+        "configs", nargs="*", type=Path, default=[PAPER_CONFIG, PAPER_PD_CONFIG],
+        help="paper configs to run (default: the shipped paper_2link and paper_2link_pd)",
     )
     parser.add_argument("--json", action="store_true", help="print JSON instead of Markdown")
+    parser.add_argument("--list", action="store_true",
+                        help="print the config files that would run, and stop")
     args = parser.parse_args(argv)
+    if args.list:
+        for config in args.configs:
+            print(Path(config).resolve())
+        return 0
     results = paper_table(tuple(args.configs))
     if args.json:
         import json

@@ -23,14 +23,17 @@ Loading (validation, continuous → revolute conversion, joint locking) is done 
 :mod:`impactpb.robot_catalog`.
 
 Pinocchio's ABA ignores ``model.damping``; the damping D of eq. (3) is applied here. Joint
-armature (``model.armature``, zero from URDF) is included by Pinocchio in CRBA and ABA alike.
-Treat ``robot.model`` as read-only: the batch pools copy it when first created.
+armature (rotor inertia reflected through the gearbox, which real arms have and URDFs
+omit) is ``model.armature``, set from the ``armature`` argument (zero from a URDF):
+Pinocchio adds it to the diagonal of R(q) in CRBA and honours it in ABA, RNEA and the
+kinetic energy, so every quantity here includes it. URDF Coulomb friction
+(``<dynamics friction>``) is not modelled. Treat ``robot.model`` as read-only: the batch
+pools copy it when first created.
 """
 
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -50,6 +53,7 @@ from impactpb.robot_urdf import (
     load_urdf,
     movable_frame_names,
 )
+from impactpb.threads import resolve_threads
 
 FloatArray = NDArray[np.float64]
 
@@ -78,64 +82,6 @@ def _frozen(array: ArrayLike) -> FloatArray:
     return out
 
 
-def usable_cores() -> int:
-    """Cores this process may run on (its CPU affinity), at least 1."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except (AttributeError, OSError):  # pragma: no cover - not Linux
-        return max(1, os.cpu_count() or 1)
-
-
-_forked_child = False
-
-
-def _after_fork_in_child() -> None:
-    global _forked_child
-    _forked_child = True
-
-
-os.register_at_fork(after_in_child=_after_fork_in_child)
-
-
-def clamp_threads(threads: int) -> int:
-    """``threads``, or 1 in a process forked from another (``multiprocessing`` "fork").
-
-    GNU OpenMP (``pin.abaInParallel`` and the native batch step run on it) is not
-    fork-safe: a forked child whose parent ran a parallel region hangs in its first own
-    one. Forked workers therefore run single-threaded; a sweep that wants multi-threaded
-    workers starts them with the "spawn" or "forkserver" method.
-    """
-    return 1 if _forked_child else int(threads)
-
-
-def default_threads(batch_size: int) -> int:
-    """Default thread count of ``pin.abaInParallel`` for a batch of ``batch_size`` robots.
-
-    1 below 256 robots (the threads' start-up costs more than they save), else every
-    usable core, at most one thread per 128 robots. On a shared machine all cores can be
-    much slower than one (each call waits for its slowest thread, and a thread descheduled
-    by another process stalls it: measured on a loaded 2-core machine, 2-link, B = 1024,
-    1 thread 1.7 µs per robot-step, 2 threads 30 µs; on the same machine idle, 2 threads
-    1.0 µs). The simulator therefore adapts between 1 thread and this count at run time
-    when ``SimSettings.threads`` is None (:class:`impactpb.sim.integrate.ThreadTuner`);
-    the results do not depend on the thread count (each robot's ABA is computed alone).
-    """
-    cores = clamp_threads(usable_cores())
-    if batch_size < 256 or cores <= 1:
-        return 1
-    return max(1, min(cores, batch_size // 128))
-
-
-def resolve_threads(batch_size: int, threads: int | None) -> int:
-    """Threads a batch of ``batch_size`` robots runs with (``SimSettings.threads``).
-
-    ``threads`` (None: :func:`default_threads`), never more than the robots, and 1 in a
-    forked child (:func:`clamp_threads`). Arguments are assumed valid (positive).
-    """
-    count = default_threads(batch_size) if threads is None else int(threads)
-    return clamp_threads(max(1, min(count, int(batch_size))))
-
-
 class Robot:
     """A fixed-base arm with a tip frame (see the module docstring).
 
@@ -157,6 +103,7 @@ class Robot:
         name: str | None = None,
         urdf_path: str | Path | None = None,
         package_dirs: Sequence[str] = (),
+        armature: ArrayLike | None = None,
     ) -> None:
         """Wrap a Pinocchio model.
 
@@ -172,10 +119,14 @@ class Robot:
             name: Robot name; default ``model.name``.
             urdf_path: The source URDF, if any.
             package_dirs: Folders searched for meshes.
+            armature: Joint armature (rotor inertia), added to the diagonal of R(q), (n,)
+                [kg·m²] or [kg] for a prismatic joint; written into ``model.armature``.
+                None keeps ``model.armature`` (zero for a model loaded from a URDF).
 
         Raises:
             URDFError: Not an nq == nv arm, no joint, unknown or base-fixed tip frame, bad
-                gravity or damping, or a singular mass matrix (a joint that moves no mass).
+                gravity, damping or armature, or a singular mass matrix (a joint that moves
+                no mass).
         """
         self._urdf_path = None if urdf_path is None else Path(urdf_path)
         source: str | Path | None = self._urdf_path or name or (model.name or None)
@@ -237,6 +188,9 @@ class Robot:
                 raise URDFError(source, f"damping: values must be >= 0, got {d.tolist()}")
         self._damping = _frozen(d)
         model.damping[:] = self._damping  # informative only: Pinocchio's ABA ignores it
+        self._armature = _frozen(self._joint_vector(source, "armature", armature,
+                                                    model.armature, "kg·m^2"))
+        model.armature[:] = self._armature  # CRBA, ABA, RNEA and the energy include it
 
         self._lower = _frozen(model.lowerPositionLimit)
         self._upper = _frozen(model.upperPositionLimit)
@@ -267,6 +221,7 @@ class Robot:
         name: str | None = None,
         *,
         extra_frames: ExtraFrames | None = None,
+        armature: ArrayLike | None = None,
     ) -> Robot:
         """Load an arm from a URDF file.
 
@@ -287,6 +242,8 @@ class Robot:
             name: Robot name; default the URDF's ``<robot name>``.
             extra_frames: Operational frames to add before the tip is looked up,
                 ``{name: (parent_frame, (x, y, z) [m] in the parent frame)}``.
+            armature: Joint armature (rotor inertia) (n,) [kg·m²], joints in the order of
+                the loaded model (after locking); None = zero (URDF has no armature).
 
         Returns:
             The robot.
@@ -306,6 +263,7 @@ class Robot:
             name=name or loaded.robot_name,
             urdf_path=Path(path).expanduser().resolve(),
             package_dirs=loaded.package_dirs,
+            armature=armature,
         )
         robot._converted_joints = loaded.converted_joints
         robot._locked_joints = dict(loaded.locked_joints)
@@ -320,6 +278,7 @@ class Robot:
         locked_joints: LockedJoints | None = None,
         gravity: ArrayLike = _DEFAULT_GRAVITY,
         damping: ArrayLike | None = None,
+        armature: ArrayLike | None = None,
     ) -> Robot:
         """Load an arm of the example-robot-data catalogue (see :mod:`impactpb.robot_catalog`).
 
@@ -331,6 +290,8 @@ class Robot:
                 fingers); an explicit value replaces it (``[]`` locks nothing).
             gravity: Gravity in the world frame (3,) [m/s²].
             damping: Joint viscous damping (n,) [N·m·s/rad]; None reads the URDF's.
+            armature: Joint armature (rotor inertia) (n,) [kg·m²]; None = zero
+                (example-robot-data's arms carry none).
 
         Returns:
             The robot, named ``name``.
@@ -348,6 +309,7 @@ class Robot:
             locked_joints=entry.locked_joints if locked_joints is None else locked_joints,
             name=name,
             extra_frames=entry.extra_frames,
+            armature=armature,
         )
 
     @staticmethod
@@ -432,6 +394,19 @@ class Robot:
     def damping(self) -> FloatArray:
         """Diagonal of the joint damping D (n,) [N·m·s/rad], read-only."""
         return self._damping
+
+    @property
+    def armature(self) -> FloatArray:
+        """Joint armature (rotor inertia) added to the diagonal of R(q), (n,) [kg·m²], read-only."""
+        return self._armature
+
+    @property
+    def urdf_friction(self) -> FloatArray:
+        """The URDF's Coulomb friction ``<dynamics friction>`` per joint (n,) [N·m], read-only.
+
+        Not modelled: the dynamics ignore it (``impactpb check`` lists it as ignored).
+        """
+        return _frozen(self._model.friction)
 
     @property
     def lower_limits(self) -> FloatArray:
@@ -574,9 +549,8 @@ class Robot:
 
         Args:
             batch_size: Number of robots B in the batch.
-            threads: Threads; None picks :func:`default_threads` (1 below 256 robots,
-                else the usable cores, at most one thread per 128 robots). Never more
-                than ``batch_size``.
+            threads: Threads; None picks :func:`impactpb.threads.default_threads`. Never
+                more than ``batch_size``.
 
         Returns:
             The pool (cached per thread count, so per batch size with ``threads=None``).
@@ -884,6 +858,28 @@ class Robot:
         arr = _to_float(x)
         if arr is None or arr.shape != shape:
             raise InputError(f"{label}: expected shape {shape}, got {_describe(x)}")
+        return arr
+
+    def _joint_vector(
+        self,
+        source: str | Path | None,
+        label: str,
+        value: ArrayLike | None,
+        default: ArrayLike,
+        unit: str,
+    ) -> FloatArray:
+        """A per-joint vector argument: (n,), finite, >= 0 (``default`` when None)."""
+        if value is None:
+            return np.array(default, dtype=float)
+        arr = _to_float(value)
+        if arr is None or arr.shape != (self._n,) or not np.all(np.isfinite(arr)):
+            raise URDFError(
+                source,
+                f"{label}: expected {self._n} finite values >= 0 [{unit}] for a "
+                f"{self._n}-joint robot, got {_describe(value)}",
+            )
+        if np.any(arr < 0):
+            raise URDFError(source, f"{label}: values must be >= 0, got {arr.tolist()}")
         return arr
 
     def _check_mass_matrix(self, source: str | Path | None) -> None:

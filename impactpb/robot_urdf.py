@@ -22,7 +22,9 @@ Rules applied (all documented in :func:`load_urdf`):
   shipped arms use them, and a truly degenerate arm is caught later by the mass-matrix check
   of :class:`impactpb.robot.Robot`.
 - Mimic joints are loaded as independent joints (Pinocchio's default); lock them if needed.
-- Joint friction in ``<dynamics>`` is ignored; ``damping`` is read into ``model.damping``.
+- ``<dynamics damping>`` is read into ``model.damping`` (the default of ``Robot.damping``);
+  ``<dynamics friction>`` (Coulomb) is read into ``model.friction`` (``Robot.urdf_friction``)
+  but not modelled. URDF has no armature: ``model.armature`` is zero.
 """
 
 from __future__ import annotations

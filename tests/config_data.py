@@ -7,11 +7,15 @@ from typing import Any
 
 import yaml
 
+from impactpb.shipped import config_path, robot_path
+
 REPO = Path(__file__).resolve().parent.parent
 DATA = Path(__file__).resolve().parent / "data" / "configs"
 VALID = DATA / "valid_2link.yaml"
-PASSIVE = REPO / "configs" / "passive_2link.yaml"
-URDF = REPO / "robots" / "uemura_2link.urdf"
+# the shipped files, where they are (impactpb/configs, impactpb/robots: config paths are
+# resolved through the repository-root links configs/ and robots/ to these)
+PASSIVE = config_path("passive_2link")
+URDF = robot_path("uemura_2link")
 
 
 def raw_valid() -> dict[str, Any]:

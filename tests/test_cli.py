@@ -20,6 +20,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from impactpb.cli import main
+from impactpb.shipped import config_path, shipped_configs
 
 
 def run_cli(args: list[str]) -> tuple[int, str, str]:
@@ -61,7 +62,7 @@ UNION_WITH_BUMP = {
     ],
 }
 
-# The bad-input table of issue 5: (case, mutations, expected pattern of the error line).
+# Bad inputs: (case, mutations, expected pattern of the error line).
 BAD_INPUTS: list[tuple[str, dict[str, Any], str]] = [
     ("unknown key", {"controller.kpp": [25, 4]},
      r"^error: controller\.kpp: unknown key \(did you mean 'kp'\? allowed: type, kv, kp, "
@@ -189,6 +190,66 @@ def test_robots_lists_the_arms() -> None:
     assert rows["panda"][1:3] == ["7", "panda_hand_tcp"]
     assert rows["double_pendulum"][1] == "2"
     assert "  ur5: " in out and "tool0" in out
+
+
+def test_configs_lists_the_shipped_configs(tmp_path: Path,
+                                           monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    code, out, err = run_cli(["configs"])
+    assert code == 0, err
+    rows = {line.split()[0]: line.split() for line in out.splitlines()[1:] if line.strip()
+            and not line.startswith(("in ", "run "))}
+    assert set(rows) == set(shipped_configs())
+    assert rows["paper_2link"][1:] == ["uemura_2link", "plane", "repetitive"]
+    assert rows["paper_2link_pd"][-1] == "pd"
+    assert rows["ur5_hammer_table"][1] == "ur5"
+    assert f"in {config_path('paper_2link').parent}" in out
+
+
+def test_check_and_run_a_shipped_config_by_name(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)  # no configs/ folder here
+    code, out, err = run_cli(["check", "paper_2link"])
+    assert code == 0, err
+    assert out.startswith(f"config: paper_2link (name paper_2link, shipped: "
+                          f"{config_path('paper_2link')})")
+    assert out.strip().endswith("ok: the config is valid")
+    code, out, err = run_cli(["run", "passive_2link.yaml", "--quiet", "--no-figures",
+                              "--set", "sim.duration=0.05"])
+    assert code == 0, err
+    assert (tmp_path / "runs" / "passive_2link" / "metrics.json").is_file()
+
+
+def test_unknown_config_name_lists_the_shipped_ones(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    code, _, err = run_cli(["check", "paper_2lnk"])
+    assert code == 2
+    assert_one_line_error(err, r"^error: paper_2lnk: no such config file, nor a shipped config "
+                               r"of that name \(shipped configs: .*\bpaper_2link\b.*\)$")
+
+
+def test_check_lists_what_the_urdf_carries_but_is_ignored(tmp_path: Path) -> None:
+    text = (DATA.parent / "three_link_arm.urdf").read_text()
+    text = text.replace('<dynamics damping="0.1"/>', '<dynamics damping="0.1" friction="1.0"/>')
+    (tmp_path / "arm.urdf").write_text(text)
+    raw = yaml.safe_load((DATA / "user_three_link_table.yaml").read_text())
+    raw["robot"]["urdf"] = "arm.urdf"
+    raw["robot"]["armature"] = [0.01, 0.02, 0.0]
+    path = tmp_path / "arm.yaml"
+    path.write_text(yaml.safe_dump(raw, sort_keys=False))
+    code, out, err = run_cli(["check", str(path)])
+    assert code == 0, err
+    lines = out.splitlines()
+    assert "joints: damping D = [0, 0.1, 0.05] N·m·s/rad, armature [0.01, 0.02, 0] kg·m^2" \
+        in lines
+    assert [line for line in lines if line.startswith("ignored:")] == [
+        "ignored: joint2 friction 1.0 N·m (Coulomb friction is not modelled)"]
+    code, out, err = run_cli(["check", str(VALID)])  # friction 0 in the paper's URDF
+    assert code == 0, err
+    assert "ignored:" not in out
 
 
 def test_run_writes_the_outputs(tmp_path: Path) -> None:
@@ -412,7 +473,7 @@ def test_console_script_help() -> None:
         pytest.skip("console script not installed in this environment")
     res = subprocess.run([str(script), "--help"], capture_output=True, text=True, timeout=60)
     assert res.returncode == 0
-    for command in ("run", "check", "robots", "view"):
+    for command in ("run", "check", "configs", "robots", "view"):
         assert command in res.stdout
 
 

@@ -21,9 +21,11 @@ from impactpb.config import (
     load_experiment,
     parse_overrides,
     read_config_file,
+    resolve_config,
 )
 from impactpb.config_schema import ExperimentConfig
 from impactpb.errors import ConfigError, InputError, PenetrationError, ReferenceError, URDFError
+from impactpb.shipped import config_path, robot_path
 
 
 def write(tmp_path: Path, raw: dict[str, Any], name: str = "exp.yaml") -> Path:
@@ -73,6 +75,53 @@ def test_paths_are_relative_to_the_config_file_not_the_cwd(
         str((tmp_path / "sub" / "robots").resolve()),
         "/abs/meshes",
     ]
+
+
+def test_load_a_shipped_config_by_name(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(tmp_path)  # no configs/ here: the name is looked up in the package
+    for name in ("paper_2link", "paper_2link.yaml"):
+        exp = load_experiment(name)
+        assert exp.source == config_path("paper_2link")
+        assert exp.name == "paper_2link"
+        assert exp.config.robot.urdf == str(robot_path("uemura_2link").resolve())
+    assert resolve_config("passive_2link") == config_path("passive_2link")
+    import impactpb as ipb
+
+    assert ipb.load_experiment("paper_2link_pd").config.controller.type == "pd"
+
+
+def test_a_file_wins_over_a_shipped_name(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    write(tmp_path, {**raw_valid(), "name": "local"}, "paper_2link.yaml")
+    assert load_experiment("paper_2link.yaml").name == "local"
+    assert load_experiment(Path("paper_2link.yaml")).source == Path("paper_2link.yaml")
+    # the bare name is not a file here: the shipped config
+    assert load_experiment("paper_2link").source == config_path("paper_2link")
+
+
+def test_unknown_name_or_missing_path(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(InputError, match=r"^nope: no such config file, nor a shipped config "
+                                         r"of that name \(shipped configs: .*paper_2link"):
+        load_experiment("nope")
+    with pytest.raises(InputError, match=r"^sub/paper_2link\.yaml: no such config file$"):
+        load_experiment("sub/paper_2link.yaml")  # a path, not a name: never a shipped config
+    with pytest.raises(InputError, match=r"^paper_2link\.yml: no such config file$"):
+        load_experiment("paper_2link.yml")
+
+
+def test_damping_null_reads_the_urdf_and_armature(tmp_path: Path) -> None:
+    user = DATA / "user_three_link_table.yaml"
+    exp = load_experiment(user, overrides=["robot.damping=null"])
+    assert exp.config.robot.damping is None and exp.config.robot.armature is None
+    robot = exp.build_robot()
+    np.testing.assert_array_equal(robot.damping, [0.0, 0.1, 0.05])  # the URDF's <dynamics>
+    np.testing.assert_array_equal(robot.armature, [0.0, 0.0, 0.0])
+    robot = load_experiment(user, overrides=["robot.damping=[0, 0, 0]"]).build_robot()
+    np.testing.assert_array_equal(robot.damping, [0.0, 0.0, 0.0])  # no damping
+    robot = load_experiment(VALID, overrides=["robot.armature=[0.02, 0.01]"]).build_robot()
+    np.testing.assert_array_equal(robot.armature, [0.02, 0.01])
+    np.testing.assert_array_equal(robot.model.armature, [0.02, 0.01])
 
 
 def test_name_defaults_to_the_file_stem(tmp_path: Path) -> None:
@@ -196,6 +245,9 @@ SCHEMA_CASES: list[tuple[str, Any, str, str]] = [
                                                  "example_robot_data"),
     ("robot.tip_frame", None, "robot", "tip_frame is required with urdf"),
     ("robot.damping", [0, -1], "robot.damping", "damping must be >= 0"),
+    ("robot.armature", [0, -1], "robot.armature", "armature must be >= 0, got -1 at index 1"),
+    ("robot.armature", ["0.1", 0], "robot.armature[0]", "expected a number, got '0.1'"),
+    ("robot.armature", 0.1, "robot.armature", "expected a list, got 0.1"),
     ("robot.locked_joints", 5, "robot.locked_joints", "expected a list of joint names or a "
                                                       "mapping"),
     ("initial.q", [0, 0], "initial", "give either {dq, ddq}"),
@@ -509,6 +561,8 @@ def test_build_returns_inspectable_parts(built: Any) -> None:
          "expected 2 values for a 2-joint robot, got 3 (from --set)"),
         (["robot.damping=[0.1]"], "robot.damping",
          "expected 2 finite values [N·m·s/rad] for a 2-joint robot, got [0.1]"),
+        (["robot.armature=[0.1, 0, 0]"], "robot.armature",
+         "expected 2 finite values >= 0 [kg·m^2] for a 2-joint robot, got [0.1, 0.0, 0.0]"),
         (["initial.dq=[0.1, 0.1, 0.1]", "initial.ddq=[0, 0, 0]"], "initial.dq",
          "expected 2 values for a 2-joint robot, got 3 (from --set)"),
         (["reference.phi_hat=[[1, 0, 0], [0, 1, 0], [0, 0, 1]]"], "reference.phi_hat",

@@ -1,6 +1,6 @@
 """Tests of impactpb.impact: the impact map Φ(q) of eq. (6) against independent oracles.
 
-Oracles: Pinocchio's ``impulseDynamics`` (DESIGN §4), the analytic 2-link model of the paper
+Oracles: Pinocchio's ``impulseDynamics``, the analytic 2-link model of the paper
 (Section V), the 1-link pendulum in closed form, and the identities of a frictionless Newton
 impact (restitution of the normal speed, M-orthogonal tangential part unchanged, impulse
 balance, energy inequality (7)).

@@ -1,4 +1,4 @@
-"""The package is ruff- and mypy-clean (DESIGN §7)."""
+"""The package is ruff- and mypy-clean."""
 
 from __future__ import annotations
 

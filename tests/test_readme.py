@@ -1,4 +1,4 @@
-"""The README's library example runs as written (DESIGN §7: the README snippet is a test)."""
+"""The README's library example runs as written (the README snippet is a test)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Regression test of the Section V reproduction (issue: the paper's result, measured).
+"""Regression test of the Section V reproduction: the paper's result, measured.
 
 Tolerances are the paper's claims made numeric: under the repetitive controller the
 error has converged after 8 s (max |Δq| ≤ 0.03 rad on [8, 20] s, ≤ 0.01 rad on
@@ -69,3 +69,24 @@ def test_v2_decreases_and_settles_on_the_paper_run() -> None:
     # paper's analysis allows: its inequality (38) is assumed, not proven
     assert np.all(at_cycles[4:] < at_cycles[:-4])
     assert at_cycles[-1] > 0.5 * at_cycles[-5]  # settles on a constant, as the paper says
+
+
+def test_finds_its_configs_from_any_directory(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """``python -m impactpb.reproduction`` finds the shipped configs, not ./configs."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from impactpb import shipped
+
+    assert reproduction.PAPER_CONFIG == shipped.config_path("paper_2link")
+    assert reproduction.PAPER_PD_CONFIG == shipped.config_path("paper_2link_pd")
+    res = subprocess.run(
+        [sys.executable, "-m", "impactpb.reproduction", "--list"],
+        capture_output=True, text=True, timeout=120, cwd=tmp_path,
+    )
+    assert res.returncode == 0, res.stderr
+    listed = [Path(line) for line in res.stdout.splitlines()]
+    assert listed == [shipped.config_path("paper_2link").resolve(),
+                      shipped.config_path("paper_2link_pd").resolve()]
+    assert all(p.is_file() for p in listed)

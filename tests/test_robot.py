@@ -17,6 +17,8 @@ from impactpb.errors import ImpactPBError, InputError, URDFError
 from impactpb.robot import KinematicsError, Robot
 from impactpb.robot_catalog import CATALOG
 
+ROBOTS = Path(__file__).resolve().parent.parent / "robots"
+
 # Paper, Section V
 M1, M2, L1, L2, LG1, LG2, I1, I2 = 3.0, 2.0, 0.3, 0.25, 0.13, 0.1, 0.01, 0.005
 G0 = 9.81
@@ -195,6 +197,71 @@ def test_damping_defaults_to_urdf_values(test_data_dir: Path) -> None:
     robot = Robot.from_urdf(test_data_dir / "three_link_arm.urdf", "tool")
     np.testing.assert_array_equal(robot.damping, [0.0, 0.1, 0.05])
     np.testing.assert_array_equal(robot.gravity, [0.0, 0.0, -9.81])
+
+
+ARMATURE = np.array([0.05, 0.02])
+
+
+def test_armature_adds_rotor_inertia_to_crba_and_aba(paper_robot: Robot) -> None:
+    robot = Robot.from_urdf(
+        ROBOTS / "uemura_2link.urdf", "tip", gravity=(0.0, -9.81, 0.0), damping=(0.3, 0.1),
+        armature=ARMATURE,
+    )
+    np.testing.assert_array_equal(robot.armature, ARMATURE)
+    np.testing.assert_array_equal(robot.model.armature, ARMATURE)  # what Pinocchio reads
+    np.testing.assert_array_equal(paper_robot.armature, [0.0, 0.0])  # URDFs carry none
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        q, v, tau = rng.uniform(-2, 2, size=(3, 2))
+        m = robot.mass_matrix(q)
+        m0 = paper_robot.mass_matrix(q)
+        np.testing.assert_allclose(m - m0, np.diag(ARMATURE), atol=1e-14)  # the diagonal only
+        np.testing.assert_allclose(m, paper_mass_matrix(q) + np.diag(ARMATURE), atol=1e-12)
+        b = robot.bias_forces(q, v)
+        np.testing.assert_allclose(b, paper_robot.bias_forces(q, v), atol=1e-14)
+        # Pinocchio's ABA honours model.armature: pin.aba == R⁻¹ (τ − b)
+        data = robot.model.createData()
+        np.testing.assert_allclose(
+            pin.aba(robot.model, data, q, v, tau), np.linalg.solve(m, tau - b), atol=1e-12
+        )
+        expected = np.linalg.solve(m, tau - robot.damping * v - b)
+        np.testing.assert_allclose(robot.forward_dynamics(q, v, tau), expected, atol=1e-12)
+        np.testing.assert_allclose(
+            robot.inverse_dynamics(q, v, expected), tau, atol=1e-12
+        )
+        assert robot.kinetic_energy(q, v) == pytest.approx(0.5 * v @ m @ v, rel=1e-13)
+    qb, vb, tb = rng.uniform(-2, 2, size=(3, 4, 2))  # the batch pools copy the armature too
+    np.testing.assert_allclose(
+        robot.forward_dynamics(qb, vb, tb),
+        [robot.forward_dynamics(*s) for s in zip(qb, vb, tb)], atol=1e-13,
+    )
+    with pytest.raises(ValueError):
+        robot.armature[0] = 1.0
+
+
+def test_armature_in_the_constructor_and_the_catalogue(paper_robot: Robot) -> None:
+    robot = Robot(paper_robot.model, "tip", armature=ARMATURE)
+    np.testing.assert_array_equal(robot.armature, ARMATURE)
+    assert np.all(paper_robot.model.armature == 0.0)  # the source model is not touched
+    again = Robot(robot.model, "tip")  # None keeps the model's armature
+    np.testing.assert_array_equal(again.armature, ARMATURE)
+    pendulum = Robot.from_example_robot_data("double_pendulum", armature=(0.01, 0.02))
+    np.testing.assert_array_equal(pendulum.armature, [0.01, 0.02])
+
+
+def test_urdf_friction_is_read_but_not_modelled(test_data_dir: Path, tmp_path: Path) -> None:
+    text = (test_data_dir / "three_link_arm.urdf").read_text()
+    text = text.replace('<dynamics damping="0.1"/>', '<dynamics damping="0.1" friction="1.5"/>')
+    path = tmp_path / "arm.urdf"
+    path.write_text(text)
+    robot = Robot.from_urdf(path, "tool")
+    np.testing.assert_array_equal(robot.urdf_friction, [0.0, 1.5, 0.0])
+    plain = Robot.from_urdf(test_data_dir / "three_link_arm.urdf", "tool")
+    q, v, tau = np.array([0.1, 0.2, 0.3]), np.array([0.5, -0.5, 0.2]), np.array([1.0, 2.0, 0.5])
+    np.testing.assert_array_equal(robot.forward_dynamics(q, v, tau),
+                                  plain.forward_dynamics(q, v, tau))
+    with pytest.raises(ValueError):
+        robot.urdf_friction[0] = 1.0
 
 
 @pytest.mark.parametrize("name", ["paper_robot", "panda"])
@@ -490,6 +557,10 @@ def test_missing_file(tmp_path: Path) -> None:
         ({"gravity": (0.0, np.nan, 0.0)}, r"gravity: expected 3 finite values"),
         ({"damping": (0.1,)}, r"damping: expected 2 finite values .* 2-joint robot"),
         ({"damping": (0.1, -0.2)}, r"damping: values must be >= 0"),
+        ({"armature": (0.1,)}, r"armature: expected 2 finite values >= 0 \[kg·m\^2\] for a "
+                               r"2-joint robot"),
+        ({"armature": (0.1, np.inf)}, r"armature: expected 2 finite values"),
+        ({"armature": (0.1, -0.2)}, r"armature: values must be >= 0"),
         ({"locked_joints": ["elbow"]}, r"locked_joints: unknown joint 'elbow'; movable joints: "),
         ({"locked_joints": "joint1"}, r"locked_joints: expected a list of joint names"),
         ({"locked_joints": {"joint1": 4.0}}, r"locked_joints\.joint1: value 4\.0 is outside"),

@@ -1,9 +1,10 @@
 """The shipped experiment configs: they load, build, run, and the arm configs converge.
 
-1. Every YAML in ``configs/`` and every ``tests/data/configs/user_*.yaml`` (found by glob, so
-   a new config is covered automatically) loads and builds; its reference conditions are
-   finite and the initial tip is on the free side of the surface.
-2. Every config in ``configs/`` runs for 1 s of simulated time without error.
+1. Every shipped config (:func:`impactpb.shipped.shipped_configs`: the YAML files in
+   ``impactpb/configs/``, linked as ``configs/``) and every ``tests/data/configs/user_*.yaml``
+   (found by listing, so a new config is covered automatically) loads and builds; its
+   reference conditions are finite and the initial tip is on the free side of the surface.
+2. Every shipped config runs for 1 s of simulated time without error.
 3. The arms beyond the paper converge under the repetitive controller (32)-(33) on their
    full duration: max |Δq| over the last 5 s stays below a tolerance about 1.6-1.9 times
    the value measured when the configs were tuned (in the comments below), and every
@@ -20,17 +21,16 @@ import pytest
 
 from impactpb.analysis import cycle_statistics, max_abs_error
 from impactpb.config import load_experiment
+from impactpb.shipped import config_path, shipped_configs
 
-REPO_ROOT = Path(__file__).resolve().parent.parent
-CONFIGS_DIR = REPO_ROOT / "configs"
 USER_CONFIGS_DIR = Path(__file__).resolve().parent / "data" / "configs"
 
-SHIPPED = sorted(CONFIGS_DIR.glob("*.yaml"))
+SHIPPED = [config_path(name) for name in shipped_configs()]
 USER = sorted(USER_CONFIGS_DIR.glob("user_*.yaml"))
 
 
 def _id(path: Path) -> str:
-    return str(path.relative_to(REPO_ROOT))
+    return f"configs/{path.name}" if path in SHIPPED else f"tests/data/configs/{path.name}"
 
 
 def test_the_globs_find_the_configs() -> None:
@@ -98,11 +98,11 @@ def test_config_runs_for_one_second(path: Path) -> None:
 #            fewest impacts expected over the run)
 CONVERGENCE = {
     # UR5 on a table, 4 kHz; PD alone with the same gains: 0.035 rad
-    CONFIGS_DIR / "ur5_hammer_table.yaml": (0.010, 0.0063, 19),
+    config_path("ur5_hammer_table"): (0.010, 0.0063, 19),
     # Panda on a ball, 5 kHz; PD alone: 0.078 rad
-    CONFIGS_DIR / "panda_strike_sphere.yaml": (0.0075, 0.0040, 18),
+    config_path("panda_strike_sphere"): (0.0075, 0.0040, 18),
     # double pendulum on a wall, 1 kHz; PD alone: 0.34 rad
-    CONFIGS_DIR / "double_pendulum_wall.yaml": (0.0018, 0.00096, 18),
+    config_path("double_pendulum_wall"): (0.0018, 0.00096, 18),
     # user 3-link URDF on a table, 1 kHz; PD alone: 0.069 rad
     USER_CONFIGS_DIR / "user_three_link_table.yaml": (0.0075, 0.0044, 19),
 }

@@ -471,8 +471,8 @@ def write_scene_html(
     """Write a self-contained, offline ``scene.html`` with the whole run animated.
 
     The page holds three.js and every object inline (no ``src``/``href`` to the network);
-    the animation plays on load and loops. Sizes measured for 20 s runs at 1 kHz: the paper
-    arm 1.4 MB (three.js is 0.85 MB of it), the UR5 10.4 MB (its Collada meshes, base64).
+    the animation plays on load and loops. The page grows with the run length and the meshes
+    (three.js alone is about 0.85 MB; mesh files are embedded in base64).
 
     Args:
         path: Output file (its folder is created).
