@@ -6,11 +6,12 @@ STAMP := $(VENV)/.installed
 
 .PHONY: install test demo lint bench clean
 
-$(STAMP): pyproject.toml impactpb/sim/_native.cpp
+# `pip install -e` builds the C++ step impactpb.sim._kernel (CMake + nanobind, 1-3 min);
+# a failed build fails the install
+$(STAMP): pyproject.toml CMakeLists.txt impactpb/sim/_kernel.cpp
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e ".[test,bench]"
-	-$(PY) -c "from impactpb.sim.native import main; raise SystemExit(main())"   # compiles the native RK4 step (1-3 min); numpy fallback if it fails
 	touch $(STAMP)
 
 install: $(STAMP)
@@ -30,4 +31,4 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_sim.py
 
 clean:
-	rm -rf $(VENV) runs .pytest_cache .mypy_cache .ruff_cache
+	rm -rf $(VENV) build runs .pytest_cache .mypy_cache .ruff_cache

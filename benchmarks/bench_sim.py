@@ -1,4 +1,4 @@
-"""Performance benchmark of impactpb's simulator (issue 7); run by ``make bench``.
+"""Performance benchmark of impactpb's simulator; run by ``make bench``.
 
 Cases, all measured in one run on this machine:
 
@@ -117,7 +117,7 @@ class SimulatorUnavailable(RuntimeError):
 
 
 def load_api() -> SimpleNamespace:
-    """Import the parts of impactpb the benchmark drives (documented API, interfaces.md)."""
+    """Import the parts of impactpb the benchmark drives (documented API, docs/architecture.md)."""
     try:
         from impactpb.control import PassivityPD, RepetitiveController
         from impactpb.reference import CubicImpactReference, design_cubic_reference
@@ -353,9 +353,10 @@ class OursJob:
 
         self.case, self.duration = case, duration
         plant = case.make(warmup)[0]
-        self.sim_threads = 1
-        if case.batch > 1:  # the thread count the batched dynamics use (the robot's pool)
-            self.sim_threads = int(plant.robot.batch_pool(case.batch, case.threads).threads)
+        from impactpb.threads import resolve_threads
+
+        del plant
+        self.sim_threads = resolve_threads(case.batch, case.threads)
         simulate(*case.make(warmup))
         self.steps = int(round(duration * case.control_rate)) * case.substeps
         self.traj: Any = None
@@ -364,9 +365,7 @@ class OursJob:
     def __call__(self) -> list[list[float]]:
         """One timed run; its windows [s]."""
         args = self.case.make(self.duration)
-        # a sweep drops a run's trajectory before the next run (its log memory is then
-        # reused, impactpb.sim.log_memory); the row needs only the latest one
-        self.traj = None
+        self.traj = None  # the row needs only the latest run
         self.traj, segments = _timed_simulate(args)
         return [segments]
 
@@ -400,6 +399,44 @@ class OursJob:
                 runs=s["runs"],
                 windows_per_run=s["windows_per_run"],
             )
+        return out
+
+
+class ExperimentJob:
+    """The user's whole call as a timing job: ``load_experiment(config).run()``.
+
+    Build (robot, reference design with its condition constants, controller) and the
+    simulation of the shipped paper config, one window per run; per simulated step.
+    """
+
+    CONFIG = "paper_2link"
+
+    def __init__(self) -> None:
+        """Run it once untimed (imports, first-call costs)."""
+        import impactpb as ipb
+
+        self.load_experiment = ipb.load_experiment
+        self.traj = self.load_experiment(self.CONFIG).run()
+        self.steps = int(self.traj.meta["steps"])
+
+    def __call__(self) -> list[list[float]]:
+        """One timed call; one window [s]."""
+        self.traj = None
+        t0 = time.perf_counter()
+        self.traj = self.load_experiment(self.CONFIG).run()
+        return [[time.perf_counter() - t0]]
+
+    def row(self, samples: Samples, floor_us: float) -> dict[str, Any]:
+        """µs per simulated step of the whole call and its ratio to the B = 1 floor."""
+        out: dict[str, Any] = {"label": f"experiment {self.CONFIG}: load + build + run",
+                               "steps": self.steps,
+                               "impacts": count_impacts(self.traj)}
+        if samples.error:
+            out["error"] = samples.error
+        if samples.runs:
+            us = samples.run_min() * 1e6 / self.steps
+            out.update(us_per_step=us, floor_us_per_step=floor_us,
+                       ratio_to_floor=_ratio(us, floor_us), runs=len(samples.runs))
         return out
 
 
@@ -628,9 +665,17 @@ def run(preset: Preset, out_path: Path = RESULTS) -> dict[str, Any]:
             res["single"][c] = err_row
         else:
             ours[c] = jobs[c] = job
+    experiment: ExperimentJob | None = None
+    if api is not None:
+        experiment = ExperimentJob()
+        jobs["experiment"] = experiment
     load = loadavg()
     samples = interleave(jobs, preset.reps, budget)
     floor_single = record_floors(res, "2link", 1, samples)
+    res["experiment"] = (
+        {"available": False} if experiment is None
+        else experiment.row(samples["experiment"], floor_single["floor_us_per_robot_step"])
+    )
     res["mujoco"] = {"mujoco_version": mujoco_baseline.mujoco.__version__,
                      "duration_s": preset.sim_mujoco, "loadavg": load}
     for i, job in mj.items():
@@ -649,7 +694,9 @@ def run(preset: Preset, out_path: Path = RESULTS) -> dict[str, Any]:
           flush=True)
     default_th = None
     if api is not None:  # the thread count SimSettings(threads=None) gives at this B
-        default_th = int(get_robot(api, "2link").batch_pool(preset.batch, SIM_THREADS).threads)
+        from impactpb.threads import resolve_threads
+
+        default_th = resolve_threads(preset.batch, SIM_THREADS)
     counts = sorted({1, min(cores, preset.batch), default_th or 1})
     jobs = dict(floor_jobs("2link", preset.batch, preset.floor_windows))
     ours = {}
@@ -718,6 +765,7 @@ def run(preset: Preset, out_path: Path = RESULTS) -> dict[str, Any]:
             "single_us_per_step": _us(res["single"]["pd"]),
             "batch_us_per_robot_step": batch_us,
             "single_ratio_to_floor": res["single"]["pd"].get("ratio_to_floor"),
+            "experiment_ratio_to_floor": res["experiment"].get("ratio_to_floor"),
             "batch_ratio_to_floor": res["batch"].get("ratio_to_floor"),
             "batch_ratio_to_same_threads_floor": res["batch"].get(
                 "ratio_to_same_threads_floor"

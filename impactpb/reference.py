@@ -11,14 +11,14 @@ polynomial on ``[0, Td]`` with
 - ``q̇_r(0) = v_post = Φ̂ v_pre`` (eq. (12)), the velocity just after the impact.
 
 On ``(Td, Td + Ts]`` the *same* cubic is continued, so a robot that is late is still
-pulled into the surface (DESIGN §4). For ``s > Td + Ts`` the reference holds
+pulled into the surface. For ``s > Td + Ts`` the reference holds
 ``q_r(Td + Ts)`` with zero velocity and acceleration (a velocity step at ``Td + Ts``;
 the paper assumes cycles end before it, eq. (19)). Phases slightly below 0 (down to
 :data:`PHASE_TOL`, round-off of an event time) are evaluated on the cubic itself.
 
 :func:`design_cubic_reference` builds it from a tip impact point and velocity using the
-robot model *once*, at design time (IK, the Jacobian, Φ̂ from the impact map), which
-DESIGN §1 allows; the controllers never see the model. It checks the paper's
+robot model *once*, at design time (IK, the Jacobian, Φ̂ from the impact map); the
+controllers never see the model. It checks the paper's
 conditions and reports the constants ``c_wmax`` (13) and ``c_v`` (14), computed in
 :mod:`impactpb.reference_conditions`.
 """
@@ -58,8 +58,8 @@ __all__ = [
 #: Negative phases down to this are evaluated on the cubic (event-time round-off) [s].
 PHASE_TOL = 1e-9
 
-#: Up to this many joints one phase is evaluated with Python floats (faster than numpy
-#: calls on a few numbers; bitwise the same result).
+#: Up to this many joints one phase is evaluated with Python floats instead of numpy
+#: calls on a few numbers (bitwise the same result).
 SCALAR_HORNER_MAX_JOINTS = 4
 
 #: Largest |f| of an impact point accepted as "on the surface" [m].
@@ -71,7 +71,7 @@ VELOCITY_TOL = 1e-6
 
 @runtime_checkable
 class Reference(Protocol):
-    """A reference motion of one cycle, evaluated at phases ``s`` (``docs/interfaces.md``).
+    """A reference motion of one cycle, evaluated at phases ``s`` (``docs/architecture.md``).
 
     Attributes:
         n: Number of joints.
@@ -187,7 +187,6 @@ class CubicImpactReference:
             )
         )
         self._hc = tuple(h[:, None].copy() for h in self._h)  # (3n, 1) columns, batches
-        self._hc2 = tuple(h[: 2 * n].copy() for h in self._hc)  # their q_r, q̇_r rows
         #: per element (c0, c1, c2, c3) as floats, for the scalar path of small arms
         self._rows: list[tuple[float, ...]] | None = None
         if n <= SCALAR_HORNER_MAX_JOINTS:
@@ -218,48 +217,6 @@ class CubicImpactReference:
         res *= x
         res += h0
         return res
-
-    def evaluate_stacked(self, s: float, out: FloatArray | None = None) -> FloatArray:
-        """``[q_r | q̇_r | q̈_r]`` (3n,) at one phase ``s`` [s] (the simulator's lean path).
-
-        The numbers of :meth:`evaluate` (bitwise), without its argument checks: ``s``
-        must be a float ``>= −PHASE_TOL``.
-
-        Args:
-            s: Phase [s].
-            out: Optional (3n,) float64 array that receives the result.
-
-        Returns:
-            ``out``, or a new array.
-        """
-        if s > self.duration:
-            if out is None:
-                return self._end.copy()
-            out[:] = self._end
-            return out
-        return self._stacked(s, out)
-
-    def evaluate_batch_qv(self, s: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """``(q_r [rad], q̇_r [rad/s])`` (B, n) at phases ``s`` (B,) [s] (lean batch path).
-
-        The numbers of :meth:`evaluate` (bitwise: the same elementwise operations on the
-        same coefficients), without ``q̈_r`` and without argument checks: ``s`` must be a
-        float64 (B,) array of phases ``>= −PHASE_TOL``. New arrays (views of one new
-        ``(2n, B)`` array), like :meth:`evaluate`.
-        """
-        n = self.n
-        h0, h1, h2, h3 = self._hc2
-        out = h3 * s
-        out += h2
-        out *= s
-        out += h1
-        out *= s
-        out += h0
-        beyond = s > self.duration
-        if beyond.any():
-            out[:, beyond] = self._end[: 2 * n, None]
-        t = out.T
-        return t[:, :n], t[:, n:]
 
     def evaluate(self, s: float | ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Reference position, velocity and acceleration at phase(s) ``s``.

@@ -1,6 +1,6 @@
 """Surfaces as signed-distance functions f_wall(x) of the tip position (eq. (4)).
 
-Convention (DESIGN §4): ``f(x) > 0`` in free space, ``f(x) = 0`` on the surface,
+Convention (``docs/architecture.md``): ``f(x) > 0`` in free space, ``f(x) = 0`` on the surface,
 ``f(x) < 0`` inside the obstacle. ``normal(x)`` is the unit gradient ``∇f/|∇f|`` and points
 into free space: moving along ``+normal`` increases ``f``.
 
@@ -310,7 +310,9 @@ class Plane(_SurfaceBase):
         """Signed distance (...) [m] and unit normal (..., 3) of points ``x`` (..., 3) [m]."""
         p = _points(x)
         f = (p - self._point) @ self._normal
-        return f, np.broadcast_to(self._normal, p.shape).copy()
+        normals = np.empty(p.shape)
+        normals[...] = self._normal
+        return f, normals
 
     def normal_rate(self, x: npt.ArrayLike, xdot: npt.ArrayLike) -> FloatArray:
         """Zero: the normal of a plane is constant. Shape (..., 3) [1/s]."""

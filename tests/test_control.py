@@ -460,3 +460,46 @@ def test_memory_holds_latest_cycle_reaching_each_grid_point(
     grid = ctrl.phase_grid
     expected = [u(len(lengths) + 1, s) for s in grid]
     np.testing.assert_allclose(ctrl.memory[0, :, 0], expected, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("gains", ["diagonal", "matrix"])
+def test_pd_torque_is_equation_20(gains: str) -> None:
+    kv = [5.0, 2.0] if gains == "diagonal" else [[5.0, 0.5], [0.5, 2.0]]
+    pd = PassivityPD(kv, [25.0, 4.0])
+    rng = np.random.default_rng(0)
+    for b in (1, 7):
+        s = rng.uniform(0, 1, b)
+        q, v, q_d, v_d = (rng.normal(0, 2, (b, 2)) for _ in range(4))
+        # −(K_v Δq̇ + K_p Δq), the formula of eq. (20) as written
+        np.testing.assert_allclose(
+            pd.torque(s, q, v, q_d, v_d), -(pd.kv.apply(v - v_d) + pd.kp.apply(q - q_d)),
+            rtol=1e-15, atol=1e-15,
+        )
+
+
+def test_repetitive_single_path_is_bitwise_the_batched_path() -> None:
+    """A batch of one (scalar memory path) equals row 0 of a batch of two."""
+    dt = 1e-3
+    one = RepetitiveController([5.0, 2.0], [25.0, 4.0], 5.0, 1.0, dt, 1.3)
+    two = RepetitiveController([5.0, 2.0], [25.0, 4.0], 5.0, 1.0, dt, 1.3)
+    one.reset(1)
+    two.reset(2)
+    rng = np.random.default_rng(1)
+    t_last = 0.0
+    for k in range(2600):
+        t = k * dt
+        s = t - t_last
+        q, v, q_d, v_d = (rng.normal(0, 1, (2, 2)) for _ in range(4))
+        phases = np.array([s, s + 0.1])
+        tau2 = two.torque(phases, q, v, q_d, v_d)
+        tau1 = one.torque(phases[:1], q[:1], v[:1], q_d[:1], v_d[:1])
+        np.testing.assert_array_equal(tau1[0], tau2[0])
+        if k in (900, 2000):  # impacts off the tick grid
+            t_last = t + 0.37 * dt
+            one.end_cycle(np.array([0]), np.array([t_last - (0.0 if k == 900 else 0.9 + 0.37e-3)]))
+            two.end_cycle(np.array([0]), np.array([t_last - (0.0 if k == 900 else 0.9 + 0.37e-3)]))
+    np.testing.assert_array_equal(one.memory[0], two.memory[0])
+    # beyond the horizon: no feedforward, nothing recorded
+    tau = one.torque(np.array([5.0]), q[:1], v[:1], q_d[:1], v_d[:1])
+    np.testing.assert_array_equal(tau, PassivityPD([5.0, 2.0], [25.0, 4.0]).torque(
+        np.array([5.0]), q[:1], v[:1], q_d[:1], v_d[:1]))

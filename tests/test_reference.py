@@ -324,3 +324,35 @@ def test_design_on_ur5_table_tap(ur5: Robot) -> None:
     jn = table.normal(ur5.tip_position(d.q_impact)) @ jac
     assert jn @ d.v_post == pytest.approx(0.5 * 0.5, abs=1e-9)
     assert d.max_travel > 0.05 and math.isfinite(d.c_wmax) and math.isfinite(d.c_v)
+
+
+def test_reference_batch_rows_are_bitwise_single_evaluations() -> None:
+    ref = CubicImpactReference([-1.2, -1.7], [0.4, -0.9], [-1.1, 2.3], 1.0, 0.3)
+    phases = np.array([-1e-10, 0.0, 1e-3, 0.3337, 0.5, 0.999, 1.0, 1.2, 1.3, 1.31, 5.0])
+    q, v, a = ref.evaluate(phases)
+    for i, s in enumerate(phases):
+        q1, v1, a1 = ref.evaluate(float(s))
+        np.testing.assert_array_equal(q[i], q1)
+        np.testing.assert_array_equal(v[i], v1)
+        np.testing.assert_array_equal(a[i], a1)
+        qs, vs, as_ = ref.evaluate(phases[i : i + 1])  # the (1,) path
+        np.testing.assert_array_equal(qs[0], q1)
+        np.testing.assert_array_equal(vs[0], v1)
+        np.testing.assert_array_equal(as_[0], a1)
+    # held beyond Td + Ts with zero velocity and acceleration
+    np.testing.assert_array_equal(q[-1], q[-3])
+    assert not v[-1].any() and not a[-1].any()
+
+
+def test_reference_scalar_paths_agree_for_small_and_large_arms() -> None:
+    """Python-float Horner (few joints) and numpy Horner give the same numbers."""
+    rng = np.random.default_rng(5)
+    for n in (1, 4, 5, 7):
+        ref = CubicImpactReference(rng.normal(0, 1, n), rng.normal(0, 1, n),
+                                   rng.normal(0, 1, n), 0.9, 0.4)
+        phases = rng.uniform(0, 1.5, 50)
+        q, v, a = ref.evaluate(phases)
+        for i, s in enumerate(phases):
+            q1, v1, a1 = ref.evaluate(float(s))
+            np.testing.assert_allclose(np.concatenate((q1, v1, a1)),
+                                       np.concatenate((q[i], v[i], a[i])), rtol=1e-15, atol=0)

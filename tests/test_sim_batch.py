@@ -1,6 +1,5 @@
-"""Batch runs reproduce single runs (the batch path: the native batch step, or abaInParallel +
-vectorised kinematics without the extension; per-robot event handling at each robot's own
-time).
+"""Batch runs reproduce single runs (one loop: the kernel steps every row alone; per-robot
+event handling at each robot's own time).
 
 Oracle: eight single runs of the same initial states; the batch log has tick rows only, so
 the single runs' tick rows are compared.
@@ -16,7 +15,7 @@ from impactpb.control import PassivityPD, RepetitiveController
 from impactpb.errors import SimulationError
 from impactpb.reference import CubicImpactReference, design_cubic_reference
 from impactpb.robot import Robot
-from impactpb.sim import InitialState, Plant, SimSettings, Trajectory, native, simulate
+from impactpb.sim import InitialState, Plant, SimSettings, Trajectory, simulate
 from impactpb.sim.trajectory import ROW_TICK
 from impactpb.surfaces import Plane, Sphere
 
@@ -99,9 +98,9 @@ def test_batch_of_eight_equals_eight_single_runs(
             settings,
         )
         assert not single.is_batch
-        # the native batch step is each robot's single step and the reference's rows are
-        # its single evaluations: bit for bit
-        _compare(single, batch.robot(i), exact=native.available())
+        # the kernel steps each row alone and the reference's rows are its single
+        # evaluations: bit for bit
+        _compare(single, batch.robot(i), exact=True)
 
 
 class _RowwiseReference:
@@ -112,7 +111,7 @@ class _RowwiseReference:
     a 1e-16 m difference into one 4.5e-13 s step of the canonical event-time grid, a
     legitimate 1e-12-level difference. With B-independent inputs the batch must be
     *bitwise* identical to the single runs, which this wrapper lets the test require.
-    (``CubicImpactReference`` itself is now row-independent: see test_sim_lean_paths.)
+    (``CubicImpactReference`` itself is row-independent: see test_reference.)
     """
 
     def __init__(self, reference: CubicImpactReference) -> None:
@@ -147,10 +146,6 @@ def test_batch_with_sustained_contact_is_bitwise_single_runs(
         ticks = single.kind == ROW_TICK
         for name in ("q", "v", "tau", "force"):
             np.testing.assert_array_equal(getattr(single, name)[ticks], getattr(sliced, name))
-        # f: bitwise from the native batch step (Pinocchio's kinematics in C++), round-off
-        # from the numpy back end's vectorised kinematics
-        if native.available():
-            np.testing.assert_array_equal(single.sdf[ticks], sliced.sdf)
         np.testing.assert_allclose(single.sdf[ticks], sliced.sdf, rtol=0, atol=1e-15)
         for name in ("impact_t", "impact_v_post", "contact_start", "contact_end"):
             np.testing.assert_array_equal(getattr(single, name), getattr(sliced, name))
@@ -205,7 +200,7 @@ def test_a_diverging_robot_stops_alone_and_the_batch_finishes(
 def test_batch_results_do_not_depend_on_the_thread_count(
     paper_robot: Robot, paper_setup: CubicImpactReference
 ) -> None:
-    """1, 2 and adaptive threads give the same bits (each robot is stepped alone)."""
+    """1, 2 and default threads give the same bits (each robot is stepped alone)."""
     reference = paper_setup
     dq, ddq = _errors(300)
     plant = Plant(paper_robot, WALL, 0.5)
@@ -217,45 +212,16 @@ def test_batch_results_do_not_depend_on_the_thread_count(
             SimSettings(duration=1.5, threads=threads),
         ))
     assert runs[0].impact_count.sum() >= 300
-    expected = "native (batched, OpenMP)" if native.available() else "numpy (batched abaInParallel)"
-    for run, threads in zip(runs, (1, 2, None)):
-        assert run.meta["rk4_backend"] == expected
-        if threads is not None:
-            assert run.meta["threads"] == threads
+    for run, threads in zip(runs, (1, 2, 2), strict=True):
+        assert run.meta["threads"] == threads  # the default: all cores from 256 robots on
     for other in runs[1:]:
         for name in ("q", "v", "tau", "sdf", "impact_t", "impact_v_post", "cycle_times"):
             np.testing.assert_array_equal(getattr(runs[0], name), getattr(other, name),
                                           err_msg=name)
 
 
-def test_numpy_batch_back_end_matches_the_native_one(
-    paper_robot: Robot, paper_setup: CubicImpactReference, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    """Without the extension the batch runs on abaInParallel + numpy kinematics: same run."""
-    if not native.available():
-        pytest.fail(f"native back end {native.backend()}")
-    reference = paper_setup
-    dq, ddq = _errors(8)
-    plant = Plant(paper_robot, WALL, 0.5)
-
-    def run() -> Trajectory:
-        return simulate(plant, PassivityPD([5.0, 2.0], [25.0, 4.0]), reference,
-                        InitialState.from_errors(reference, dq, ddq), SimSettings(duration=2.5))
-
-    fast = run()
-    monkeypatch.setattr(native, "load", lambda: None)
-    slow = run()
-    assert slow.meta["rk4_backend"] == "numpy (batched abaInParallel)"
-    assert fast.meta["rk4_backend"] == "native (batched, OpenMP)"
-    np.testing.assert_array_equal(fast.impact_count, slow.impact_count)
-    assert fast.impact_count.min() >= 2
-    for name in ("q", "v", "tau", "sdf", "impact_t", "impact_v_post"):
-        np.testing.assert_allclose(getattr(fast, name), getattr(slow, name), rtol=0, atol=1e-11,
-                                   err_msg=name)
-
-
 def test_batch_on_a_curved_surface_equals_single_runs(paper_robot: Robot) -> None:
-    """A sphere (evaluated in Python on all tips at once): batch = single runs to 1e-12."""
+    """A sphere (evaluated on all tips at once): batch = single runs to 1e-12."""
     ball = Sphere((-0.5, -0.3, 0.0), 0.3)  # through the paper's impact point, normal +x there
     reference = design_cubic_reference(
         paper_robot, ball, [-0.2, -0.3, 0.0], [-0.7, 0.0, 0.0], 1.0, 0.3, [-1.4, -1.9], 0.5

@@ -1,4 +1,4 @@
-"""Step convergence of a controlled run with impacts (DESIGN §4 "digital control").
+"""Step convergence of a controlled run with impacts (``docs/architecture.md``, digital control).
 
 The paper's 2-link arm hammering the wall x = −0.2 under the PD (20) for 10 s, e = 0.5,
 1 kHz control: halving the RK4 step (substeps 1 → 2) must change the final state by less

@@ -159,3 +159,26 @@ def test_damping_dissipates_exactly_the_viscous_power(robots_dir: Path) -> None:
     dissipated = np.concatenate([[0.0], np.cumsum(steps)])
     assert dissipated[-1] > 0.5  # a substantial loss...
     np.testing.assert_allclose(energy + dissipated, energy[0], atol=1e-5 * dissipated[-1])
+
+
+def test_an_arm_with_stiff_urdf_damping_runs_stably() -> None:
+    """xArm7 as its URDF says (damping 2 N·m·s/rad on a 1.4e-4 kg·m² wrist, h·d/M ≈ 14 at
+    1 kHz, where explicit RK4 on −D q̇ diverges in one step): passive, 5 s, energy never rises.
+    """
+    import pinocchio as pin
+
+    arm = Robot.from_example_robot_data("xarm7")
+    assert arm.damping[-1] == pytest.approx(2.0)
+    far = Plane((0.0, 0.0, -10.0), (0.0, 0.0, 1.0))  # never reached
+    q0 = np.array([0.5, 0.4, -0.3, 1.2, 0.2, 1.0, 0.1])
+    traj = simulate(Plant(arm, far, 0.5), ZeroTorque(arm.n), None,
+                    InitialState(q0, np.zeros(arm.n)), SimSettings(duration=5.0))
+    assert traj.failure is None and np.all(np.isfinite(traj.q))
+    model, data = arm.model, arm.model.createData()
+    energy = np.array([
+        pin.computeKineticEnergy(model, data, q, v) + pin.computePotentialEnergy(model, data, q)
+        for q, v in zip(traj.q, traj.v, strict=True)
+    ])
+    rises = np.diff(energy)
+    assert rises.max() <= 1e-9 * np.abs(energy).max()
+    assert energy[-1] < energy[0] - 1.0  # it did move and dissipate [J]

@@ -29,7 +29,6 @@ from impactpb.sim.events import (
     hermite_coefficients,
     hermite_critical_points,
     hermite_lower_bound,
-    hermite_lower_bound_batch,
     hermite_value,
     snap_root,
 )
@@ -82,10 +81,10 @@ def test_hermite_critical_points_and_lower_bound(
     assert p(grid).min() >= min(candidates) - 1e-9 * scale
 
 
-def test_hermite_lower_bound_batch_matches_scalar() -> None:
+def test_hermite_lower_bound_of_a_batch_matches_scalar() -> None:
     rng = np.random.default_rng(0)
     f0, fd0, f1, fd1 = rng.normal(size=(4, 50))
-    out = hermite_lower_bound_batch(f0, fd0, f1, fd1, 0.01)
+    out = hermite_lower_bound(f0, fd0, f1, fd1, 0.01)
     ref = [hermite_lower_bound(*args, 0.01) for args in zip(f0, fd0, f1, fd1)]
     np.testing.assert_allclose(out, ref, rtol=0, atol=1e-15)
 

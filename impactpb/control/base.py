@@ -5,7 +5,7 @@ measured joint state ``(q, q̇)``, the desired state ``(q_d, q̇_d)`` of eq. (8)
 phase ``s`` of the current cycle. This module (and the whole package) therefore
 imports nothing that knows the robot model; a test parses the imports to enforce it.
 
-Array convention (``docs/interfaces.md``): the simulator works on batches, so
+Array convention (``docs/architecture.md``): the simulator works on batches, so
 :meth:`Controller.torque` takes ``s`` of shape ``(B,)`` and ``q, v, q_d, v_d`` of
 shape ``(B, n)`` and returns ``tau`` of shape ``(B, n)``.
 
@@ -22,7 +22,7 @@ off, e.g. ``K_p = 0`` gives pure damping). The paper's stability argument needs
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Callable, Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -37,7 +37,7 @@ GAIN_MATRIX_RTOL = 1e-10
 
 @runtime_checkable
 class Controller(Protocol):
-    """A batched, model-free joint-torque controller (``docs/interfaces.md``).
+    """A batched, model-free joint-torque controller (``docs/architecture.md``).
 
     Attributes:
         n: Number of joints.
@@ -63,33 +63,6 @@ class Controller(Protocol):
     def end_cycle(self, robots: NDArray[np.integer[Any]], cycle_time: FloatArray) -> None:
         """Close the cycle of the batch rows ``robots`` whose lengths were ``cycle_time`` [s]."""
         ...
-
-
-#: Name of the optional lean method of a controller:
-#: ``torque_unchecked(s, q, v, q_d, v_d, out=None)`` computes what
-#: :meth:`Controller.torque` does, without converting or checking its arguments, into
-#: ``out`` when given. The simulator calls it on every control tick when a controller has
-#: it (all controllers of this package do), since it already guarantees float64 arrays of
-#: the shapes ``(B,)`` and ``(B, n)`` with ``B`` the size given to ``reset``; direct calls
-#: of ``torque`` keep validating their inputs. A user controller needs only ``torque``.
-UNCHECKED_TORQUE = "torque_unchecked"
-
-
-def torque_function(controller: Controller) -> Callable[..., FloatArray]:
-    """The controller's :data:`UNCHECKED_TORQUE` method if it has one, else its ``torque``.
-
-    The lean method is used only when it belongs with the ``torque`` the controller
-    exposes: a subclass (or an instance) that overrides ``torque`` but inherits
-    ``torque_unchecked`` gets its own ``torque`` called.
-    """
-    fast = getattr(controller, UNCHECKED_TORQUE, None)
-    if not callable(fast) or "torque" in getattr(controller, "__dict__", {}):
-        return controller.torque
-    cls = type(controller)
-    owner = next((k for k in cls.__mro__ if UNCHECKED_TORQUE in vars(k)), None)
-    if owner is not None and getattr(cls, "torque", None) is getattr(owner, "torque", None):
-        return fast
-    return controller.torque
 
 
 @dataclass(frozen=True)
@@ -442,21 +415,6 @@ class ZeroTorque:
         if q_a.ndim != 2 or q_a.shape[1] != self.n:
             raise ConfigError("torque.q", f"expected shape (B, {self.n}), got {q_a.shape}")
         return np.zeros(q_a.shape, dtype=np.float64)
-
-    def torque_unchecked(
-        self,
-        s: FloatArray,
-        q: FloatArray,
-        v: FloatArray,
-        q_d: FloatArray,
-        v_d: FloatArray,
-        out: FloatArray | None = None,
-    ) -> FloatArray:
-        """:meth:`torque` without the argument check (see :data:`UNCHECKED_TORQUE`)."""
-        if out is None:
-            return np.zeros(q.shape, dtype=np.float64)
-        out[...] = 0.0
-        return out
 
     def end_cycle(self, robots: NDArray[np.integer[Any]], cycle_time: FloatArray) -> None:
         """Nothing to record (stateless)."""

@@ -92,25 +92,19 @@ class PassivityPD:
             ConfigError: If the shapes do not match.
         """
         _, q_a, v_a, qd_a, vd_a = check_state_arrays(self.n, s, q, v, q_d, v_d)
-        return self.torque_unchecked(s, q_a, v_a, qd_a, vd_a)
+        return self._torque(q_a, v_a, qd_a, vd_a)
 
-    def torque_unchecked(
+    def _torque(
         self,
-        s: FloatArray,
         q: FloatArray,
         v: FloatArray,
         q_d: FloatArray,
         v_d: FloatArray,
         out: FloatArray | None = None,
     ) -> FloatArray:
-        """:meth:`torque` without the argument checks (the simulator's per-tick call).
-
-        The caller guarantees float64 arrays of the shapes of :meth:`torque` (the
-        simulator does; see :data:`impactpb.control.base.UNCHECKED_TORQUE`). Same numbers
-        as :meth:`torque`, bit for bit.
+        """Eq. (20) on checked float64 arrays (the body of :meth:`torque`).
 
         Args:
-            s: Phases ``(B,)`` [s] (unused).
             q: Joint positions ``(B, n)`` [rad].
             v: Joint velocities ``(B, n)`` [rad/s].
             q_d: Desired positions ``(B, n)`` [rad].
@@ -134,10 +128,19 @@ class PassivityPD:
         tau += dq
         return tau
 
-    def feedback_unchecked(
+    def feedback_into(
         self, dq: FloatArray, dv: FloatArray, out: FloatArray | None = None
     ) -> FloatArray:
-        """:meth:`feedback` for float64 arrays (bitwise the same), into ``out`` if given."""
+        """:meth:`feedback` of float64 errors ``(B, n)``, into ``out`` when given.
+
+        Args:
+            dq: Position errors ``Δq`` [rad].
+            dv: Velocity errors ``Δq̇`` [rad/s].
+            out: Optional array that receives the torque [N·m].
+
+        Returns:
+            ``−K_v Δq̇ − K_p Δq`` [N·m] (``out`` when given).
+        """
         neg = self._neg
         if neg is None:
             tau_full = self.feedback(dq, dv)

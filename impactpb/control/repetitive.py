@@ -9,7 +9,7 @@ and the feedforward is learned across cycles of *different lengths* (eq. (33))::
     u_i(s) = u_m(s) − β (Δq̇ + α Δq)_m(s)
 
 where ``m`` is the latest earlier cycle whose length ``T_m ≥ s``; when no earlier
-cycle is that long, ``u_i(s) = 0``. As DESIGN §4 notes, this is one memory array
+cycle is that long, ``u_i(s) = 0``. This is the same as one memory array
 per robot over a phase grid: during cycle ``i`` each call records
 ``w_i(s) = u_i(s) − β(Δq̇ + αΔq)(s)``, and when cycle ``j`` ends the memory is
 overwritten on ``[0, T_j]`` with the recorded ``w_j``. The memory then holds, at each
@@ -437,9 +437,9 @@ class RepetitiveController:
         s_a, q_a, v_a, qd_a, vd_a = check_state_arrays(
             self.n, s, q, v, q_d, v_d, mem.batch_size
         )
-        return self.torque_unchecked(s_a, q_a, v_a, qd_a, vd_a)
+        return self._torque(s_a, q_a, v_a, qd_a, vd_a)
 
-    def torque_unchecked(
+    def _torque(
         self,
         s: FloatArray,
         q: FloatArray,
@@ -448,10 +448,8 @@ class RepetitiveController:
         v_d: FloatArray,
         out: FloatArray | None = None,
     ) -> FloatArray:
-        """:meth:`torque` without the argument checks (the simulator's per-tick call).
+        """Eqs. (32)-(33) on checked float64 arrays (the body of :meth:`torque`).
 
-        The caller guarantees float64 arrays of the shapes of :meth:`torque` with ``B``
-        the size given to :meth:`reset` (see :data:`impactpb.control.base.UNCHECKED_TORQUE`).
         A batch of one takes a scalar path through the memory; the numbers are those of
         the batched path, bit for bit.
 
@@ -472,7 +470,7 @@ class RepetitiveController:
         if mem.batch_size == 1:
             s0 = float(s[0])
             k1 = mem.locate_one(s0)
-            tau = self._pd.feedback_unchecked(dq, dv, out)  # eq. (32)
+            tau = self._pd.feedback_into(dq, dv, out)  # eq. (32)
             if k1 < 0:
                 tau += 0.0  # u_i = 0 off the grid (the batched path adds a zero row)
                 return tau
@@ -488,7 +486,7 @@ class RepetitiveController:
             return tau
         k, valid = mem.locate(s)
         u = mem.read(k, valid)  # u_i(s), eq. (33)
-        tau = self._pd.feedback_unchecked(dq, dv, out)
+        tau = self._pd.feedback_into(dq, dv, out)
         tau += u  # eq. (32)
         # w_i(s) = u_i(s) − β(Δq̇ + αΔq)(s), eq. (33); the memory stores the increment
         mem.record(s, k, valid, -self.beta * (dv + self.alpha * dq))

@@ -1,23 +1,22 @@
-"""Hybrid simulation of robot arms with impacts (DESIGN §4).
+"""Hybrid simulation of robot arms with impacts.
 
 ``simulate(plant, controller, reference, initial, settings)`` integrates the dynamics (3)
-with RK4 under a digitally sampled controller, locates every impact exactly, applies the
-impact map (6), restarts the phase (8), handles sustained contact, and returns a
-:class:`Trajectory`.
+under a digitally sampled controller, locates every impact exactly, applies the impact
+map (6), restarts the phase (8), handles sustained contact, and returns a
+:class:`Trajectory`. A single run is a batch of one through the same loop.
 
 Modules (one concept each): :mod:`~.plant` (robot + surface + impact law),
-:mod:`~.settings` (run settings, initial state), :mod:`~.integrate` (RK4 and the free
-dynamics), :mod:`~.kinematics` (tip signed distance and rate, single and vectorised),
-:mod:`~.events` (Hermite dip test, root finding, first event of a step), :mod:`~.contact`
-(constrained dynamics and projection), :mod:`~.hybrid` (one robot through one step with its
-events), :mod:`~.loop` (the simulation loop, ``simulate``), :mod:`~.recorder` and
-:mod:`~.trajectory` (the log and its file), :mod:`~.log_memory` (reused batch-log memory).
+:mod:`~.settings` (run settings, initial state), :mod:`~.kernel` (the native RK4 step with
+stable joint damping and the tip kinematics, ``_kernel.cpp``), :mod:`~.kinematics` (tip
+signed distance and rate), :mod:`~.events` (Hermite dip test, root finding, first event of
+a step), :mod:`~.contact` (constrained dynamics and projection), :mod:`~.hybrid` (one robot
+through one step with its events), :mod:`~.loop` (the simulation loop, ``simulate``),
+:mod:`~.recorder` and :mod:`~.trajectory` (the log and its file).
 """
 
-from impactpb.sim.log_memory import clear_log_cache
 from impactpb.sim.loop import simulate
 from impactpb.sim.plant import Plant
 from impactpb.sim.settings import InitialState, SimSettings
 from impactpb.sim.trajectory import Trajectory
 
-__all__ = ["InitialState", "Plant", "SimSettings", "Trajectory", "clear_log_cache", "simulate"]
+__all__ = ["InitialState", "Plant", "SimSettings", "Trajectory", "simulate"]

@@ -7,7 +7,7 @@ constraint ``φ(q) = f(x(q)) = 0``. Differentiating twice,
 
 with ``Jn = n(x)ᵀ J(q)`` (1, n), ``J̇ q̇`` the classical tip acceleration at ``q̈ = 0`` and
 ``ṅ = Surface.normal_rate(x, ẋ)`` the curvature term (0 on a plane). The constrained
-dynamics (DESIGN §4) is Pinocchio's
+dynamics (docs/architecture.md, "Physics conventions") is Pinocchio's
 
     ``pin.forwardDynamics(model, data, q, v, τ − D q̇, Jn, γ, 0)``
 
@@ -55,9 +55,6 @@ class ContactDynamics:
         robot: The robot (its model, with a private ``pin.Data``).
         surface: The surface.
 
-    Attributes:
-        force0: Contact force λ [N] at the stage-0 state of the latest :meth:`__call__`
-            with ``stage == 0`` (the start of an RK4 step).
     """
 
     def __init__(self, robot: Robot, surface: Surface) -> None:
@@ -72,7 +69,6 @@ class ContactDynamics:
         self._jn = np.empty((1, self.n))
         self._gamma = np.empty(1)
         self._plane = isinstance(surface, Plane)
-        self.force0 = math.nan
         self._key: tuple[bytes, bytes, bytes] | None = None
         self._last: tuple[FloatArray, float] = (np.zeros(self.n), math.nan)
 
@@ -101,19 +97,40 @@ class ContactDynamics:
             gamma += float(np.asarray(self.surface.normal_rate(x, xd), dtype=np.float64) @ xd)
         return float(f), jn, float(nrm @ xd), gamma
 
-    def __call__(self, q: FloatArray, v: FloatArray, tau: FloatArray, stage: int) -> FloatArray:
-        """Constrained acceleration q̈ (n,) [rad/s²] (the :class:`~.integrate.Acceleration` API).
+    def step(
+        self,
+        q: FloatArray,
+        v: FloatArray,
+        tau: FloatArray,
+        h: float,
+        q_out: FloatArray,
+        v_out: FloatArray,
+    ) -> float:
+        """One classical RK4 step of length ``h`` [s] of the constrained dynamics.
 
         Args:
-            q: Joint positions (n,) [rad].
-            v: Joint velocities (n,) [rad/s].
-            tau: Joint torques (n,) [N·m].
-            stage: RK4 stage; at stage 0 the contact force is stored in ``force0``.
+            q: Start positions (n,) [rad] (not modified).
+            v: Start velocities (n,) [rad/s] (not modified).
+            tau: Torque held over the step (n,) [N·m].
+            h: Step length [s].
+            q_out: Receives the end positions (n,) [rad] (before :meth:`project`).
+            v_out: Receives the end velocities (n,) [rad/s].
+
+        Returns:
+            The contact force λ [N] at the start of the step.
         """
-        a, lam = self.solve(q, v, tau)
-        if stage == 0:
-            self.force0 = lam
-        return a
+        half = 0.5 * h
+        a1, lam0 = self.solve(q, v, tau)
+        q2, v2 = q + half * v, v + half * a1
+        a2 = self.solve(q2, v2, tau)[0]
+        q3, v3 = q + half * v2, v + half * a2
+        a3 = self.solve(q3, v3, tau)[0]
+        q4, v4 = q + h * v3, v + h * a3
+        a4 = self.solve(q4, v4, tau)[0]
+        sixth = h / 6.0
+        q_out[:] = q + ((v2 + v3) * 2.0 + v + v4) * sixth
+        v_out[:] = v + ((a2 + a3) * 2.0 + a1 + a4) * sixth
+        return lam0
 
     def solve(self, q: FloatArray, v: FloatArray, tau: FloatArray) -> tuple[FloatArray, float]:
         """Constrained acceleration (n,) [rad/s²] and normal contact force λ [N].

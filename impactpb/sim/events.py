@@ -1,12 +1,12 @@
 """Impact event detection and location inside one integration sub-step.
 
 An impact is the signed distance ``f`` of the tip going from ``> 0`` to ``<= 0``
-with ``fdot = n . J qdot < 0`` (DESIGN §4). Over one RK4 sub-step of length ``h``
+with ``fdot = n . J qdot < 0``. Over one RK4 sub-step of length ``h``
 the simulator knows ``f`` and ``fdot`` at both ends; this module
 
 * bounds and evaluates the cubic Hermite interpolant of ``f`` built from those four
-  numbers (:func:`hermite_lower_bound`, :func:`hermite_lower_bound_batch`,
-  :func:`hermite_critical_points`, :func:`hermite_value`), which flags the *dip* case
+  numbers (:func:`hermite_lower_bound`, :func:`hermite_critical_points`,
+  :func:`hermite_value`), which flags the *dip* case
   where both ends are outside but the path goes inside in between;
 * finds roots with a bracketed Brent-Dekker solver (:func:`brent_root`) and snaps them to a
   canonical grid of spacing ``grid_spacing(event_tol)`` (a power of two, 4.5e-13 s for
@@ -26,8 +26,8 @@ a spurious impact. An unarmed robot that goes back inside without ever exceeding
 ``f_arm`` never really left: that is reported as a *landing* (switch to contact
 without an impact).
 
-Everything here is plain float arithmetic on scalars, except the ``*_batch``
-pre-filter which is vectorised over a batch.
+Everything here is plain float arithmetic on scalars, except the
+:func:`hermite_lower_bound` pre-filter, which is elementwise over a batch.
 """
 
 from __future__ import annotations
@@ -35,10 +35,9 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
-from numpy.typing import NDArray
 
 __all__ = [
     "HERMITE_H1_MAX",
@@ -49,14 +48,12 @@ __all__ = [
     "hermite_coefficients",
     "hermite_critical_points",
     "hermite_lower_bound",
-    "hermite_lower_bound_batch",
     "hermite_value",
     "snap_root",
 ]
 
 #: Largest value of the Hermite basis functions h10 = u(1-u)^2 and -h11 = u^2(1-u) on [0, 1].
 HERMITE_H1_MAX = 4.0 / 27.0
-_H1_MAX = HERMITE_H1_MAX
 
 GapFn = Callable[[float], tuple[float, float]]
 
@@ -155,12 +152,13 @@ def hermite_critical_points(
     return out
 
 
-def hermite_lower_bound(f0: float, fd0: float, f1: float, fd1: float, h: float) -> float:
+def hermite_lower_bound(f0: Any, fd0: Any, f1: Any, fd1: Any, h: float) -> Any:
     """A cheap lower bound of the cubic Hermite interpolant of f on the step.
 
     Uses ``0 <= h00, h01 <= 1`` with ``h00 + h01 = 1`` and ``0 <= h10, -h11 <= 4/27``:
     ``p >= min(f0, f1) - 4/27 (max(-h fd0, 0) + max(h fd1, 0))``. When the bound is
     above the dip margin, the step cannot hold a dip and no further work is needed.
+    Elementwise: floats or (B,) arrays of a batch.
 
     Args:
         f0: Signed distance at the step start [m].
@@ -170,37 +168,10 @@ def hermite_lower_bound(f0: float, fd0: float, f1: float, fd1: float, h: float) 
         h: Step length [s], > 0.
 
     Returns:
-        The lower bound [m].
+        The lower bound [m] (NaN where an input is NaN).
     """
-    low = f0 if f0 < f1 else f1
-    m0 = -h * fd0
-    m1 = h * fd1
-    return low - _H1_MAX * ((m0 if m0 > 0.0 else 0.0) + (m1 if m1 > 0.0 else 0.0))
-
-
-def hermite_lower_bound_batch(
-    f0: NDArray[np.float64],
-    fd0: NDArray[np.float64],
-    f1: NDArray[np.float64],
-    fd1: NDArray[np.float64],
-    h: float,
-) -> NDArray[np.float64]:
-    """Vectorised :func:`hermite_lower_bound` over a batch.
-
-    Args:
-        f0: Signed distances at the step start, (B,) [m].
-        fd0: Their rates at the step start, (B,) [m/s].
-        f1: Signed distances at the step end, (B,) [m].
-        fd1: Their rates at the step end, (B,) [m/s].
-        h: Step length [s], > 0.
-
-    Returns:
-        (B,) lower bounds [m].
-    """
-    slope = np.maximum(-h * fd0, 0.0)
-    slope += np.maximum(h * fd1, 0.0)
-    slope *= _H1_MAX
-    return np.minimum(f0, f1) - slope
+    slope = np.maximum(-h * np.asarray(fd0), 0.0) + np.maximum(h * np.asarray(fd1), 0.0)
+    return np.minimum(f0, f1) - HERMITE_H1_MAX * slope
 
 
 # ---------------------------------------------------------------------------------------------

@@ -1,6 +1,6 @@
 """The plant: a robot, the surface its tip strikes and the impact law between them.
 
-The plant is the only part of a simulation that knows the model (DESIGN §1); the
+The plant is the only part of a simulation that knows the model (docs/architecture.md); the
 controller and the reference see only joint states.
 """
 

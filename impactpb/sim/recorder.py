@@ -1,8 +1,7 @@
 """Log buffers filled during a run and turned into a :class:`~.trajectory.Trajectory`.
 
-A single run (``batched == False``) logs control ticks and event rows into growable row
-buffers; a batch logs ticks only, into ``(B, N, ...)`` arrays sized up front (see the
-layout in :mod:`impactpb.sim.trajectory`).
+A run logs its control ticks (a single run, ``batched == False``, also its event rows) into
+``(N, B, ...)`` row arrays; see the layout in :mod:`impactpb.sim.trajectory`.
 """
 
 from __future__ import annotations
@@ -13,8 +12,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from impactpb.sim.log_memory import Layout, carve, carve_size, log_arenas
-from impactpb.sim.trajectory import ROW_TICK, Trajectory
+from impactpb.sim.hybrid import Impact
+from impactpb.sim.trajectory import IMPACT_SCALARS, IMPACT_VECTORS, ROW_TICK, Trajectory
 
 __all__ = ["Recorder"]
 
@@ -24,75 +23,34 @@ FloatArray = NDArray[np.float64]
 class Recorder:
     """Collects rows, impacts and contact intervals of a run.
 
+    Rows are kept as ``(N, B, ...)`` arrays (one contiguous write per row), grown by
+    doubling; the trajectory gets their ``(B, N, ...)`` transposes, or row 0 of the robot
+    axis for a single run.
+
     Args:
         n: Number of joints.
         batch_size: Number of robots B.
-        batched: Batch layout (leading robot axis, tick rows only) or single layout.
-        n_rows: Number of tick rows the run will log (exact for a batch, a hint otherwise).
+        batched: Batch layout (leading robot axis) or single layout (B = 1, with event rows).
+        n_rows: Number of tick rows the run will log (the initial capacity).
     """
 
-    #: bytes of log rows whose pages are faulted in per :meth:`_prefault` call (batch)
-    PREFAULT_BYTES = 8 << 20
+    _VECTORS = ("q", "v", "tau", "q_d", "v_d")
+    _SCALARS = ("sdf", "phase", "force")
 
-    def __init__(
-        self, n: int, batch_size: int, batched: bool, n_rows: int, threads: int = 1
-    ) -> None:
+    def __init__(self, n: int, batch_size: int, batched: bool, n_rows: int) -> None:
         self.n = n
         self.batch_size = batch_size
         self.batched = batched
         self.rows = 0
-        self._n2, self._n3 = 2 * n, 3 * n  # column bounds of a single run's row
-        self._impacts: list[list[tuple[Any, ...]]] = [[] for _ in range(batch_size)]
+        self._impacts: list[list[dict[str, Any]]] = [[] for _ in range(batch_size)]
         self._intervals: list[list[Any]] = []  # [robot, start, end, released, max_drift]
         self._open: dict[int, int] = {}
-        self._t: list[float] = []
-        self._kind: list[int] = []
-        if batched:
-            # row-major (N, B, ...) so that a row is one contiguous write; the trajectory gets
-            # the (B, N, ...) transposed views (no copy). Every row writes every field, so
-            # the buffers need no initialisation.
-            # The arrays are carved from an arena of the process-wide log cache
-            # (:mod:`~.log_memory`): a sweep's next run reuses the memory of a finished
-            # one, already mapped.
-            shape = (n_rows, batch_size)
-            vec_names = ("q", "v", "tau", "q_d", "v_d")
-            sca_names = ("sdf", "phase", "force")
-            layout: Layout = [
-                *(((*shape, n), np.float64) for _ in vec_names),
-                *((shape, np.float64) for _ in sca_names),
-                (shape, np.bool_),
-            ]
-            arena = log_arenas().take(carve_size(layout))
-            arrays = carve(arena, layout)
-            self._vec = dict(zip(vec_names, arrays[:5], strict=True))
-            self._sca = dict(zip(sca_names, arrays[5:8], strict=True))
-            self._contact = arrays[8]
-            del arena, arrays
-            # The first write to a fresh page costs a page fault (on a VM that hands freed
-            # memory back to its host, ~10 µs a page: a fifth of a 1024-robot step). With
-            # the native extension the pages of the next rows are faulted in ahead, blocks
-            # of PREFAULT_BYTES, by ``threads`` threads at once (free when the arena was
-            # reused: its pages are mapped).
-            from impactpb.sim import native
-
-            module = native.load()
-            self._touch = None if module is None else module.touch
-            self._touch_threads = max(1, int(threads))
-            arrays = [*self._vec.values(), *self._sca.values(), self._contact]
-            self._row_spans = [(int(a.ctypes.data), int(a.strides[0])) for a in arrays]
-            row_bytes = sum(stride for _, stride in self._row_spans)
-            self._prefault_rows = max(1, self.PREFAULT_BYTES // max(1, row_bytes))
-            self._prefaulted = 0
-            self._n_rows = n_rows
-        else:
-            # one (cap, 5n) matrix [q | v | tau | q_d | v_d] and Python lists of scalars
-            self._mat = np.full((n_rows + 16, 5 * n), np.nan)
-            self._sdf: list[float] = []
-            self._phase: list[float] = []
-            self._force: list[float] = []
-            self._in_contact: list[bool] = []
-
-    # ------------------------------------------------------------------------------ rows
+        cap = n_rows + (0 if batched else 16)
+        self._vec = {name: np.empty((cap, batch_size, n)) for name in self._VECTORS}
+        self._sca = {name: np.empty((cap, batch_size)) for name in self._SCALARS}
+        self._contact = np.empty((cap, batch_size), dtype=bool)
+        self._t = np.empty(cap)
+        self._kind = np.empty(cap, dtype=np.int8)
 
     def row(
         self,
@@ -108,7 +66,7 @@ class Recorder:
         force: Any,
         kind: int = ROW_TICK,
     ) -> None:
-        """Append one row: (n,) vectors and scalars (single), or (B, n) and (B,) (batch).
+        """Append one row: (B, n) vectors and (B,) scalars (or (n,) and scalars for B = 1).
 
         Args:
             t: Time [s].
@@ -124,101 +82,53 @@ class Recorder:
             kind: Row kind (``ROW_*`` of :mod:`~.trajectory`).
         """
         k = self.rows
-        if self.batched:
-            if k >= self._prefaulted and self._touch is not None:
-                self._prefault(k)
-            vec = self._vec
-            vec["q"][k] = q
-            vec["v"][k] = v
-            vec["tau"][k] = tau
-            vec["q_d"][k] = q_d
-            vec["v_d"][k] = v_d
-            sca = self._sca
-            sca["sdf"][k] = sdf
-            sca["phase"][k] = phase
-            sca["force"][k] = force
-            self._contact[k] = in_contact
-        else:
-            mat = self._mat if k < self._mat.shape[0] else self._grow()
-            np.concatenate((q, v, tau, q_d, v_d), out=mat[k])
-            self._sdf.append(sdf)
-            self._phase.append(phase)
-            self._force.append(force)
-            self._in_contact.append(in_contact)
-        self._t.append(t)
-        self._kind.append(kind)
+        if k >= self._t.shape[0]:
+            self._grow()
+        vec, sca = self._vec, self._sca
+        vec["q"][k] = q
+        vec["v"][k] = v
+        vec["tau"][k] = tau
+        vec["q_d"][k] = q_d
+        vec["v_d"][k] = v_d
+        sca["sdf"][k] = sdf
+        sca["phase"][k] = phase
+        sca["force"][k] = force
+        self._contact[k] = in_contact
+        self._t[k] = t
+        self._kind[k] = kind
         self.rows = k + 1
 
-    def _prefault(self, k: int) -> None:
-        """Fault in the pages of batch rows ``k`` .. ``k + _prefault_rows`` (not yet written)."""
-        end = min(k + self._prefault_rows, self._n_rows)
-        touch, threads = self._touch, self._touch_threads
-        assert touch is not None
-        for address, stride in self._row_spans:
-            touch(address + k * stride, (end - k) * stride, threads)
-        self._prefaulted = end
+    def _grow(self) -> None:
+        """Double the row capacity (amortised O(1) appends)."""
 
-    def _grow(self) -> FloatArray:
-        """Double the single-run row matrix (amortised O(1) appends); returns the new one."""
-        mat = self._mat
-        grown = np.full((2 * mat.shape[0], mat.shape[1]), np.nan)
-        grown[: mat.shape[0]] = mat
-        self._mat = grown
-        return grown
+        def grown(a: NDArray[Any]) -> NDArray[Any]:
+            out = np.empty((2 * a.shape[0], *a.shape[1:]), dtype=a.dtype)
+            out[: a.shape[0]] = a
+            return out
 
-    def row_single(
-        self,
-        t: float,
-        x: FloatArray,
-        tau: FloatArray,
-        desired: FloatArray,
-        sdf: float,
-        phase: float,
-        in_contact: bool,
-        force: float,
-    ) -> None:
-        """Append a tick row of a single run from ``x = [q | q̇]`` (2n,) and ``desired``.
-
-        The simulator's per-tick path: ``desired`` starts with ``[q_d | q̇_d]`` (2n,) (the
-        stacked reference, possibly followed by ``q̈_d``), so a row is three copies.
-        Same units as :meth:`row`.
-        """
-        k = self.rows
-        mat = self._mat if k < self._mat.shape[0] else self._grow()
-        n2, n3 = self._n2, self._n3
-        r = mat[k]
-        r[:n2] = x
-        r[n2:n3] = tau
-        r[n3:] = desired[:n2]
-        self._sdf.append(sdf)
-        self._phase.append(phase)
-        self._force.append(force)
-        self._in_contact.append(in_contact)
-        self._t.append(t)
-        self._kind.append(ROW_TICK)
-        self.rows = k + 1
+        self._vec = {name: grown(a) for name, a in self._vec.items()}
+        self._sca = {name: grown(a) for name, a in self._sca.items()}
+        self._contact = grown(self._contact)
+        self._t = grown(self._t)
+        self._kind = grown(self._kind)
 
     # ------------------------------------------------------------------------------ events
 
-    def impact(
-        self,
-        robot: int,
-        t: float,
-        q: FloatArray,
-        v_pre: FloatArray,
-        v_post: FloatArray,
-        ke_pre: float,
-        ke_post: float,
-        impulse: float,
-        speed_pre: float,
-        speed_post: float,
-        cycle_time: float,
-    ) -> None:
-        """Record an impact (units as in :mod:`~.trajectory`)."""
-        self._impacts[robot].append(
-            (t, np.array(q), np.array(v_pre), np.array(v_post), ke_pre, ke_post, impulse,
-             speed_pre, speed_post, cycle_time)
-        )
+    def impact(self, robot: int, event: Impact, cycle_time: float) -> None:
+        """Record an impact of ``robot`` that ended a cycle of ``cycle_time`` [s]."""
+        r = event.result
+        self._impacts[robot].append({
+            "impact_t": event.t,
+            "impact_q": event.q,
+            "impact_v_pre": event.v_pre,
+            "impact_v_post": np.asarray(r.v_post),
+            "impact_ke_pre": float(r.ke_pre),
+            "impact_ke_post": float(r.ke_post),
+            "impact_impulse": float(r.impulse),
+            "impact_speed_pre": -float(r.normal_speed_pre),
+            "impact_speed_post": float(r.normal_speed_post),
+            "cycle_times": cycle_time,
+        })
 
     def impact_count(self, robot: int) -> int:
         """Number of impacts recorded for ``robot``."""
@@ -269,61 +179,26 @@ class Recorder:
         """
         k = self.rows
         n = self.n
-        out: dict[str, Any] = {
-            "t": np.array(self._t, dtype=np.float64),
-            "kind": np.array(self._kind, dtype=np.int8),
-        }
-        if self.batched:
-            # views of the recorder's buffers (of its log arena: the trajectory keeps it busy)
-            for name, arr in self._vec.items():
-                out[name] = arr[:k].transpose(1, 0, 2)
-            for name, sarr in self._sca.items():
-                out[name] = sarr[:k].T
-            out["in_contact"] = self._contact[:k].T
-            # hand the arena over: from now on only the trajectory's views keep it busy
-            # (a run object caught in a reference cycle must not hold it until the GC runs)
-            self._vec, self._sca = {}, {}
-            self._contact = np.empty((0, 0), dtype=bool)
-            self._touch = None
-        else:
-            for j, name in enumerate(("q", "v", "tau", "q_d", "v_d")):
-                out[name] = np.ascontiguousarray(self._mat[:k, j * n : (j + 1) * n])
-            out["sdf"] = np.array(self._sdf, dtype=np.float64)
-            out["phase"] = np.array(self._phase, dtype=np.float64)
-            out["force"] = np.array(self._force, dtype=np.float64)
-            out["in_contact"] = np.array(self._in_contact, dtype=bool)
+        out: dict[str, Any] = {"t": self._t[:k].copy(), "kind": self._kind[:k].copy()}
+        rows = {**self._vec, **self._sca, "in_contact": self._contact}
+        for name, arr in rows.items():
+            if self.batched:
+                out[name] = arr[:k].swapaxes(0, 1)  # views: no copy of a large log
+            else:
+                out[name] = arr[:k, 0].copy()
 
         counts = [len(x) for x in self._impacts]
         kmax = max(counts) if self.batched else counts[0]
         lead = (self.batch_size,) if self.batched else ()
-        scalars = {
-            name: np.full((*lead, kmax), np.nan)
-            for name in (
-                "impact_t", "impact_ke_pre", "impact_ke_post", "impact_impulse",
-                "impact_speed_pre", "impact_speed_post", "cycle_times",
-            )
-        }
-        vectors = {
-            name: np.full((*lead, kmax, n), np.nan)
-            for name in ("impact_q", "impact_v_pre", "impact_v_post")
-        }
-        robots = range(self.batch_size) if self.batched else range(1)
-        for b in robots:
-            for j, rec in enumerate(self._impacts[b]):
+        for name in IMPACT_SCALARS:
+            out[name] = np.full((*lead, kmax), np.nan)
+        for name in IMPACT_VECTORS:
+            out[name] = np.full((*lead, kmax, n), np.nan)
+        for b, impacts in enumerate(self._impacts):
+            for j, record in enumerate(impacts):
                 idx = (b, j) if self.batched else (j,)
-                t, q, v_pre, v_post, ke_pre, ke_post, impulse, sp_pre, sp_post, cyc = rec
-                scalars["impact_t"][idx] = t
-                vectors["impact_q"][idx] = q
-                vectors["impact_v_pre"][idx] = v_pre
-                vectors["impact_v_post"][idx] = v_post
-                scalars["impact_ke_pre"][idx] = ke_pre
-                scalars["impact_ke_post"][idx] = ke_post
-                scalars["impact_impulse"][idx] = impulse
-                scalars["impact_speed_pre"][idx] = sp_pre
-                scalars["impact_speed_post"][idx] = sp_post
-                scalars["cycle_times"][idx] = cyc
-        out.update(scalars)
-        out.update(vectors)
+                for name, value in record.items():
+                    out[name][idx] = value
         out["impact_count"] = (
             np.array(counts, dtype=np.int64) if self.batched else np.array(counts[0], np.int64)
         )

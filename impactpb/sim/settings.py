@@ -38,21 +38,21 @@ def _integer(value: Any, field: str, minimum: int) -> int:
 
 @dataclass(frozen=True)
 class SimSettings:
-    """Settings of one simulation run (DESIGN §4 "digital control").
+    """Settings of one simulation run (digital control with a zero-order hold).
 
     The controller runs at ``control_rate`` with a zero-order hold; the plant is
-    integrated by RK4 with ``substeps`` steps per control period, i.e. a step of
+    integrated by RK4 (joint damping solved exactly, see :mod:`~.kernel`) with ``substeps``
+    steps per control period, i.e. a step of
     ``h = 1 / (control_rate · substeps)``.
 
     Attributes:
         duration: Simulated time [s], > 0.
         control_rate: Controller sampling rate [Hz], > 0.
         substeps: RK4 steps per control period, >= 1.
-        threads: Threads of the batched dynamics (``pin.abaInParallel``); None adapts at
-            run time between 1 thread and :func:`impactpb.robot.default_threads` (all
-            usable cores from 256 robots on), whichever the measured calls show faster
-            (:class:`impactpb.sim.integrate.ThreadTuner`: robust on a shared machine).
-            A number fixes it. Ignored for a single run. Results do not depend on it.
+        threads: Threads of the kernel's step over the robots of a batch; None uses
+            :func:`impactpb.threads.default_threads` (1 below 256 robots, else
+            ``OMP_NUM_THREADS`` or every usable core; 1 in a forked process). Results do
+            not depend on it.
         contact_speed: Below this post-impact normal speed [m/s] the robot switches to
             sustained contact (e = 0, or the tail of a bouncing sequence), >= 0.
         max_speed: A joint speed above this [rad/s] (or a NaN/inf state) is a

@@ -74,6 +74,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 __all__ = [
+    "IMPACT_SCALARS",
+    "IMPACT_VECTORS",
     "ROW_IMPACT_POST",
     "ROW_IMPACT_PRE",
     "ROW_LANDING",
@@ -95,8 +97,8 @@ COMPRESS_MAX_BYTES = 64e6
 
 _ROW_VECTORS = ("q", "v", "tau", "q_d", "v_d")
 _ROW_SCALARS = ("sdf", "phase", "in_contact", "force")
-_IMPACT_VECTORS = ("impact_q", "impact_v_pre", "impact_v_post")
-_IMPACT_SCALARS = (
+IMPACT_VECTORS = ("impact_q", "impact_v_pre", "impact_v_post")
+IMPACT_SCALARS = (
     "impact_t",
     "impact_ke_pre",
     "impact_ke_post",
@@ -172,9 +174,9 @@ class Trajectory:
         for name in _ROW_SCALARS:
             expect[name] = (*lead, n_rows)
         k = self.impact_t.shape[-1] if self.impact_t.ndim >= 1 else -1
-        for name in _IMPACT_SCALARS:
+        for name in IMPACT_SCALARS:
             expect[name] = (*lead, k)
-        for name in _IMPACT_VECTORS:
+        for name in IMPACT_VECTORS:
             expect[name] = (*lead, k, n)
         expect["impact_count"] = lead
         expect["fail_time"] = lead
@@ -250,7 +252,7 @@ class Trajectory:
         rows: dict[str, Any] = {"t": self.t.copy(), "kind": self.kind.copy()}
         for name in (*_ROW_VECTORS, *_ROW_SCALARS):
             rows[name] = getattr(self, name)[i].copy()
-        for name in (*_IMPACT_VECTORS, *_IMPACT_SCALARS):
+        for name in (*IMPACT_VECTORS, *IMPACT_SCALARS):
             rows[name] = getattr(self, name)[i, :k].copy()
         rows["impact_count"] = np.array(k, dtype=np.int64)
         for name in _CONTACT:

@@ -1,0 +1,410 @@
+// impactpb.sim._kernel: the free-flight step of eq. (3) for a batch of robots, in C++.
+//
+//   M(q) q̈ + C(q, q̇) q̇ + g(q) = τ − D q̇                                        (3)
+//
+// One step of length h, torque held. Without damping (D = 0) it is classical RK4 of
+// q̇ = v, q̈ = ABA(q, v, τ). With damping it is the exponential Runge–Kutta scheme ETDRK4 of
+// Cox & Matthews (J. Comput. Phys. 176, 2002) on y = (q, v):
+//
+//   y' = A y + N(y),   A = [[0, I], [0, L0]],   L0 = −M(q0)⁻¹ D   (frozen at the step start),
+//                      N(y) = (0, ABA(q, v, τ − D v) − L0 v),
+//
+//   a = E(h/2) y + (h/2) Φ1(h/2) N(y)
+//   b = E(h/2) y + (h/2) Φ1(h/2) N(a)
+//   c = E(h/2) a + (h/2) Φ1(h/2) (2 N(b) − N(y))
+//   y ← E(h) y + h [(Φ1 − 3Φ2 + 4Φ3) N(y) + 2 (Φ2 − 2Φ3) (N(a) + N(b)) + (4Φ3 − Φ2) N(c)],
+//
+// E(t) = exp(tA), Φk(t) = φk(tA), Φk = φk(hA). The stiff linear part −M⁻¹ D q̇ is integrated
+// exactly, so the step is stable for any h·d/M (xArm7's URDF damping gives h·d/M ≈ 14 at
+// 1 kHz, where RK4 on −D q̇ diverges); it is exact for constant forcing, so the quasi-static
+// drift of a heavily damped joint (q̇ ≈ a/λ: forcing acceleration a, decay rate λ of its mode)
+// comes out right (a Strang splitting of the damping gets it wrong by z / (2 sinh(z/2)),
+// z = hλ); and it is fourth order for mild damping. The matrix functions are cheap in the modal coordinates of L0 (see modes()).
+// Both schemes take 4 ABA calls per step; ETDRK4 adds one CRBA, a Cholesky factorisation
+// and a symmetric eigen-decomposition of n × n.
+//
+// Arrays are C-contiguous float64 (B, n) numpy arrays, checked here; the GIL is released
+// during the computation and the rows are shared by OpenMP threads, each with its own
+// pinocchio::Data, so a row's arithmetic does not depend on the thread count.
+#include <nanobind/nanobind.h>
+#include <nanobind/ndarray.h>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <pinocchio/algorithm/aba.hpp>
+#include <pinocchio/algorithm/crba.hpp>
+#include <pinocchio/algorithm/frames.hpp>
+#include <pinocchio/algorithm/kinematics.hpp>
+#include <pinocchio/multibody.hpp>
+#include <pinocchio/serialization.hpp>
+
+#include <omp.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+namespace nb = nanobind;
+using In = nb::ndarray<const double, nb::c_contig, nb::device::cpu>;
+using Out = nb::ndarray<double, nb::c_contig, nb::device::cpu>;
+using Vec = Eigen::VectorXd;
+using Mat = Eigen::MatrixXd;
+using CRow = Eigen::Map<const Vec>;
+using Row = Eigen::Map<Vec>;
+
+namespace {
+
+template <class A>
+std::string shape_str(const A& a) {
+  std::string s = "(";
+  for (size_t i = 0; i < a.ndim(); ++i) s += (i ? ", " : "") + std::to_string(a.shape(i));
+  return s + (a.ndim() == 1 ? ",)" : ")");
+}
+
+// ValueError "q0: expected shape (B, n) = (4, 2), got (4, 3)" unless a is (rows, cols).
+template <class A>
+void check_shape(const char* name, const A& a, size_t rows, size_t cols, const char* what) {
+  if (a.ndim() == 2 && a.shape(0) == rows && a.shape(1) == cols) return;
+  throw nb::value_error((std::string(name) + ": expected shape " + what + " = (" +
+                         std::to_string(rows) + ", " + std::to_string(cols) + "), got " +
+                         shape_str(a)).c_str());
+}
+
+// ValueError unless the memory of output `out` is disjoint from that of array `in`.
+template <class A, class B>
+void check_disjoint(const char* out_name, const A& out, const char* in_name, const B& in) {
+  const char* o = reinterpret_cast<const char*>(out.data());
+  const char* i = reinterpret_cast<const char*>(in.data());
+  if (out.size() && in.size() && o < i + in.nbytes() && i < o + out.nbytes())
+    throw nb::value_error((std::string(out_name) + " must not share memory with " + in_name)
+                              .c_str());
+}
+
+double finite(const char* name, double x) {
+  if (!std::isfinite(x)) throw nb::value_error((std::string(name) + " must be finite").c_str());
+  return x;
+}
+
+// 1/m! for m < 24.
+constexpr std::array<double, 24> inverse_factorials() {
+  std::array<double, 24> f{};
+  f[0] = 1.0;
+  for (int m = 1; m < 24; ++m) f[m] = f[m - 1] / m;
+  return f;
+}
+constexpr std::array<double, 24> kInvFact = inverse_factorials();
+
+// φ0(z), …, φK(z) into phi[0..K] for z ≤ 0: φ0(z) = e^z, φ(k+1)(z) = (φk(z) − 1/k!) / z.
+// For |z| < 1 the recurrence cancels: φK by its Taylor series Σ_j z^j / (j + K)! (20 terms,
+// < 1e-17), then downwards φk = z φ(k+1) + 1/k!, which damps errors; z = 0 gives 1/k!.
+template <int K>
+void phi_functions(double z, double* phi) {
+  static_assert(K + 20 <= 24);
+  if (std::abs(z) < 1.0) {
+    double s = 0.0;
+    for (int j = 19; j >= 0; --j) s = s * z + kInvFact[j + K];
+    phi[K] = s;
+    for (int k = K - 1; k >= 0; --k) phi[k] = z * phi[k + 1] + kInvFact[k];
+  } else {
+    phi[0] = std::exp(z);
+    for (int k = 0; k < K; ++k) phi[k + 1] = (phi[k] - kInvFact[k]) / z;
+  }
+}
+
+using Arr = Eigen::ArrayXd;
+
+// Scratch of one thread.
+struct Workspace {
+  pinocchio::Data data;
+  // ETDRK4: M(q0) = C Cᵀ, S = C⁻¹ D C⁻ᵀ = U Λ Uᵀ, L0 = −M(q0)⁻¹ D = P diag(−λ) P⁻¹
+  Mat C, S, P, Pinv;
+  Eigen::SelfAdjointEigenSolver<Mat> eig;
+  Eigen::Array<double, Eigen::Dynamic, 5> ph;  // φ0..φ4(−λ_i h), one row per mode i
+  Eigen::Array<double, Eigen::Dynamic, 3> pt;  // φ0..φ2(−λ_i h/2)
+  Arr lam, w, xa, wa, xb, wb, xc, wc, x1, w1;  // λ; modal states (x̃, w̃) of y_n, a, b, c, y_n+1
+  Arr fn, fa, fb, fc, f2;                      // ñ = P⁻¹ N at y_n, a, b, c; 2 ñ_b − ñ_n
+  Vec q2, v2, a1, a2, a3, tau_d;               // stage state, RK4 accelerations, τ − D v
+  Workspace(const pinocchio::Model& m, int n)
+      : data(m), C(n, n), S(n, n), P(n, n), Pinv(n, n), eig(n), ph(n, 5), pt(n, 3), lam(n),
+        w(n), xa(n), wa(n), xb(n), wb(n), xc(n), wc(n), x1(n), w1(n), fn(n), fa(n), fb(n),
+        fc(n), f2(n), q2(n), v2(n), a1(n), a2(n), a3(n), tau_d(n) {}
+};
+
+class Kernel {
+ public:
+  Kernel(nb::bytes model, long tip_frame, In damping) {
+    model_.loadFromString(std::string(model.c_str(), model.size()));
+    if (model_.nq != model_.nv)
+      throw nb::value_error(("model: needs nq == nv, got nq = " + std::to_string(model_.nq) +
+                             ", nv = " + std::to_string(model_.nv)).c_str());
+    n_ = model_.nv;
+    if (tip_frame < 0 || tip_frame >= static_cast<long>(model_.nframes))
+      throw nb::value_error(("tip_frame: expected 0 <= tip_frame < " +
+                             std::to_string(model_.nframes) + ", got " +
+                             std::to_string(tip_frame)).c_str());
+    frame_ = static_cast<pinocchio::FrameIndex>(tip_frame);
+    if (damping.ndim() != 1 || damping.shape(0) != static_cast<size_t>(n_))
+      throw nb::value_error(("damping: expected shape (n,) = (" + std::to_string(n_) +
+                             ",), got " + shape_str(damping)).c_str());
+    d_ = Vec(n_);
+    for (int i = 0; i < n_; ++i) {
+      const double d = damping.data()[i];
+      if (!(std::isfinite(d) && d >= 0.0))
+        throw nb::value_error("damping: values must be finite and >= 0");
+      d_[i] = d;
+      damped_ = damped_ || d > 0.0;
+    }
+    reserve(1);
+  }
+
+  int n() const { return n_; }
+
+  double step(In q0, In v0, In tau, double h, Out q1, Out v1, Out tip, int threads) {
+    const size_t B = batch("q0", q0);
+    check_shape("v0", v0, B, n_, "(B, n)");
+    check_shape("tau", tau, B, n_, "(B, n)");
+    check_shape("q1", q1, B, n_, "(B, n)");
+    check_shape("v1", v1, B, n_, "(B, n)");
+    check_shape("tip", tip, B, 6, "(B, 6)");
+    auto disjoint = [&](const char* name, const Out& out) {  // outputs never alias
+      check_disjoint(name, out, "q0", q0);
+      check_disjoint(name, out, "v0", v0);
+      check_disjoint(name, out, "tau", tau);
+    };
+    disjoint("q1", q1);
+    disjoint("v1", v1);
+    disjoint("tip", tip);
+    check_disjoint("q1", q1, "v1", v1);
+    check_disjoint("tip", tip, "q1", q1);
+    check_disjoint("tip", tip, "v1", v1);
+    finite("h", h);
+    if (threads < 1)
+      throw nb::value_error(("threads: expected >= 1, got " + std::to_string(threads)).c_str());
+    std::vector<double> vmax(std::max(1, threads), 0.0);
+    {
+      nb::gil_scoped_release release;
+      std::lock_guard<std::mutex> lock(mutex_);
+      rows(B, threads, [&](Workspace& ws, size_t b, int tid) {
+        step_row(ws, q0.data() + b * n_, v0.data() + b * n_, tau.data() + b * n_, h,
+                 q1.data() + b * n_, v1.data() + b * n_);
+        tip_row(ws, q1.data() + b * n_, v1.data() + b * n_, tip.data() + b * 6);
+        for (int i = 0; i < n_; ++i) {  // NaN-sticky max |v1|
+          const double a = std::abs(v1.data()[b * n_ + i]);
+          if (!(a <= vmax[tid]) && !std::isnan(vmax[tid])) vmax[tid] = a;
+        }
+      });
+    }
+    double m = 0.0;
+    for (double x : vmax) {
+      if (std::isnan(x)) return x;
+      m = std::max(m, x);
+    }
+    return m;
+  }
+
+  void tip(In q, In v, Out out) {
+    const size_t B = batch("q", q);
+    check_shape("v", v, B, n_, "(B, n)");
+    check_shape("out", out, B, 6, "(B, 6)");
+    check_disjoint("out", out, "q", q);
+    check_disjoint("out", out, "v", v);
+    nb::gil_scoped_release release;
+    std::lock_guard<std::mutex> lock(mutex_);
+    rows(B, 1, [&](Workspace& ws, size_t b, int) {
+      tip_row(ws, q.data() + b * n_, v.data() + b * n_, out.data() + b * 6);
+    });
+  }
+
+ private:
+  // B of the (B, n) array that sets the batch size.
+  size_t batch(const char* name, const In& a) const {
+    if (a.ndim() != 2 || a.shape(1) != static_cast<size_t>(n_))
+      throw nb::value_error((std::string(name) + ": expected shape (B, n) = (B, " +
+                             std::to_string(n_) + "), got " + shape_str(a))
+                                .c_str());
+    return a.shape(0);
+  }
+
+  void reserve(int threads) {
+    while (static_cast<int>(work_.size()) < threads)
+      work_.push_back(std::make_unique<Workspace>(model_, n_));
+  }
+
+  // f(workspace, row, thread id) for every row, on `threads` OpenMP threads.
+  template <class F>
+  void rows(size_t B, int threads, F&& f) {
+    if (threads < 1) threads = 1;
+    reserve(threads);
+    if (threads == 1 || B < 2) {
+      for (size_t b = 0; b < B; ++b) f(*work_[0], b, 0);
+      return;
+    }
+#pragma omp parallel for num_threads(threads) schedule(dynamic, 16)
+    for (long b = 0; b < static_cast<long>(B); ++b) {
+      const int tid = omp_get_thread_num();
+      f(*work_[tid], static_cast<size_t>(b), tid);
+    }
+  }
+
+  // q̈ = ABA(q, v, τ): eq. (3) with the torque τ (armature included by Pinocchio).
+  using CRef = Eigen::Ref<const Vec>;
+  const Vec& accel(Workspace& ws, const CRef& q, const CRef& v, const CRef& tau) const {
+    return pinocchio::aba(model_, ws.data, q, v, tau, pinocchio::Convention::WORLD);
+  }
+
+  void step_row(Workspace& ws, const double* q0, const double* v0, const double* tau,
+                double h, double* q1, double* v1) const {
+    if (damped_)
+      etdrk4_row(ws, CRow(q0, n_), CRow(v0, n_), CRow(tau, n_), h, Row(q1, n_), Row(v1, n_));
+    else
+      rk4_row(ws, CRow(q0, n_), CRow(v0, n_), CRow(tau, n_), h, Row(q1, n_), Row(v1, n_));
+  }
+
+  // D = 0: classical RK4 of q̇ = v, q̈ = ABA(q, v, τ); stage k: (q + c h v_k-1, v + c h a_k-1).
+  void rk4_row(Workspace& ws, const CRow& q0, const CRow& v0, const CRow& tau, double h,
+               Row qo, Row vo) const {
+    const CRow &q = q0, &v = v0, &t = tau;
+    Vec &q2 = ws.q2, &v2 = ws.v2;
+    ws.a1 = accel(ws, q, v, t);
+    q2 = q + 0.5 * h * v;
+    v2 = v + 0.5 * h * ws.a1;
+    qo = v + 2.0 * v2;  // running Σ of the stage velocities
+    ws.a2 = accel(ws, q2, v2, t);
+    q2 = q + 0.5 * h * v2;
+    v2 = v + 0.5 * h * ws.a2;
+    qo += 2.0 * v2;
+    ws.a3 = accel(ws, q2, v2, t);
+    q2 = q + h * v2;
+    v2 = v + h * ws.a3;
+    qo += v2;
+    const Vec& a4 = accel(ws, q2, v2, t);
+    vo = v + (h / 6.0) * (ws.a1 + 2.0 * ws.a2 + 2.0 * ws.a3 + a4);
+    qo = q + (h / 6.0) * qo;
+  }
+
+  // The modes of L0 = −M(q0)⁻¹ D: with M = C Cᵀ and S = C⁻¹ D C⁻ᵀ = U Λ Uᵀ (symmetric PSD),
+  // L0 = −C⁻ᵀ C⁻¹ D = −C⁻ᵀ S Cᵀ = P diag(−λ) P⁻¹, P = C⁻ᵀ U, P⁻¹ = Uᵀ Cᵀ. In x̃ = P⁻¹ (q − q0),
+  // w̃ = P⁻¹ v every mode i of y' = A y is the 2 × 2 block B_i = [[0, 1], [0, −λ_i]], whose
+  // functions at z = −λ_i t are exp(tB)(x, w) = (x + t φ1(z) w, φ0(z) w) and
+  // φk(tB)(0, ñ) = (t φ(k+1)(z) ñ, φk(z) ñ). Returns false if M(q0) is not positive definite.
+  bool modes(Workspace& ws, const CRow& q0, double h) const {
+    pinocchio::crba(model_, ws.data, q0, pinocchio::Convention::WORLD);
+    ws.C = ws.data.M.selfadjointView<Eigen::Upper>();  // CRBA fills the upper triangle
+    Eigen::LLT<Eigen::Ref<Mat>> llt(ws.C);            // in place: ws.C's lower part is C
+    if (llt.info() != Eigen::Success) return false;
+    ws.C.triangularView<Eigen::StrictlyUpper>().setZero();
+    const auto C = ws.C.triangularView<Eigen::Lower>();
+    ws.P = d_.cwiseSqrt().asDiagonal();
+    C.solveInPlace(ws.P);  // C⁻¹ D^½, so S = (C⁻¹ D^½)(C⁻¹ D^½)ᵀ is symmetric by construction
+    ws.S.noalias() = ws.P * ws.P.transpose();
+    ws.eig.compute(ws.S);
+    const Mat& U = ws.eig.eigenvectors();
+    ws.lam = ws.eig.eigenvalues().array().max(0.0);
+    ws.P = U;
+    ws.C.transpose().triangularView<Eigen::Upper>().solveInPlace(ws.P);  // P = C⁻ᵀ U
+    ws.Pinv.noalias() = U.transpose() * ws.C.transpose();                // P⁻¹ = Uᵀ Cᵀ
+    for (int i = 0; i < n_; ++i) {
+      double phi[5];
+      phi_functions<4>(-ws.lam[i] * h, phi);
+      ws.ph.row(i) = Eigen::Map<const Eigen::Array<double, 1, 5>>(phi);
+      phi_functions<2>(-ws.lam[i] * 0.5 * h, phi);
+      ws.pt.row(i) = Eigen::Map<const Eigen::Array<double, 1, 3>>(phi);
+    }
+    return true;
+  }
+
+  // ñ = P⁻¹ N(y) = P⁻¹ ABA(q, v, τ − D v) + λ ⊙ w̃ (the damped acceleration minus L0 v).
+  void nonlinear(Workspace& ws, const CRef& q, const CRef& v, const Arr& w, const CRow& tau,
+                 Arr& f) const {
+    ws.tau_d = tau - d_.cwiseProduct(v);
+    f = (ws.Pinv * accel(ws, q, v, ws.tau_d)).array() + ws.lam * w;
+  }
+
+  // (q, v) = (q0 + P x̃, P w̃), then ñ at it.
+  void nonlinear_at(Workspace& ws, const CRow& q0, const Arr& x, const Arr& w, const CRow& tau,
+                    Arr& f) const {
+    ws.q2 = q0 + ws.P * x.matrix();
+    ws.v2.noalias() = ws.P * w.matrix();
+    nonlinear(ws, ws.q2, ws.v2, w, tau, f);
+  }
+
+  // D ≠ 0: one ETDRK4 step (Cox–Matthews) of eq. (3), mode by mode, x̃ = 0 at the start.
+  void etdrk4_row(Workspace& ws, const CRow& q0, const CRow& v0, const CRow& tau, double h,
+                  Row qo, Row vo) const {
+    if (!modes(ws, q0, h)) {  // M not positive definite: let the NaN show
+      qo.setConstant(std::numeric_limits<double>::quiet_NaN());
+      vo.setConstant(std::numeric_limits<double>::quiet_NaN());
+      return;
+    }
+    const double t = 0.5 * h;
+    const auto e0 = ws.pt.col(0);
+    const auto e1 = t * ws.pt.col(1);
+    const auto e2 = t * t * ws.pt.col(2);
+    // half step from x̃ = 0: (x, w) ← (t φ1 w + t² φ2 ñ, φ0 w + t φ1 ñ), φk at z = −λ h/2
+    ws.w = (ws.Pinv * v0).array();
+    nonlinear(ws, q0, v0, ws.w, tau, ws.fn);  // N(y_n)
+    ws.xa = e1 * ws.w + e2 * ws.fn;
+    ws.wa = e0 * ws.w + e1 * ws.fn;
+    nonlinear_at(ws, q0, ws.xa, ws.wa, tau, ws.fa);  // N(a)
+    ws.xb = e1 * ws.w + e2 * ws.fa;
+    ws.wb = e0 * ws.w + e1 * ws.fa;
+    nonlinear_at(ws, q0, ws.xb, ws.wb, tau, ws.fb);  // N(b)
+    ws.f2 = 2.0 * ws.fb - ws.fn;  // c = E(h/2) a + (h/2) Φ1(h/2) (2 N(b) − N(y_n))
+    ws.xc = ws.xa + e1 * ws.wa + e2 * ws.f2;
+    ws.wc = e0 * ws.wa + e1 * ws.f2;
+    nonlinear_at(ws, q0, ws.xc, ws.wc, tau, ws.fc);  // N(c)
+    // y_n+1 = E(h) y_n + h [(Φ1 − 3Φ2 + 4Φ3) N_n + 2 (Φ2 − 2Φ3)(N_a + N_b) + (4Φ3 − Φ2) N_c]
+    // with Φk (0, ñ) = (h φ(k+1) ñ, φk ñ), φk at z = −λ h; then back: q = q0 + P x̃, v = P w̃
+    const auto p0 = ws.ph.col(0), p1 = ws.ph.col(1), p2 = ws.ph.col(2), p3 = ws.ph.col(3),
+               p4 = ws.ph.col(4);
+    ws.fa += ws.fb;  // ñ_a + ñ_b
+    ws.x1 = h * p1 * ws.w + h * h * ((p2 - 3.0 * p3 + 4.0 * p4) * ws.fn +
+                                     2.0 * (p3 - 2.0 * p4) * ws.fa + (4.0 * p4 - p3) * ws.fc);
+    ws.w1 = p0 * ws.w + h * ((p1 - 3.0 * p2 + 4.0 * p3) * ws.fn +
+                             2.0 * (p2 - 2.0 * p3) * ws.fa + (4.0 * p3 - p2) * ws.fc);
+    qo = q0 + ws.P * ws.x1.matrix();
+    vo.noalias() = ws.P * ws.w1.matrix();
+  }
+
+  // tip = [x, ẋ]: world position and LOCAL_WORLD_ALIGNED linear velocity of the tip frame.
+  void tip_row(Workspace& ws, const double* q, const double* v, double* out) const {
+    pinocchio::forwardKinematics(model_, ws.data, CRow(q, n_), CRow(v, n_));
+    pinocchio::updateFramePlacement(model_, ws.data, frame_);
+    Eigen::Map<Eigen::Vector3d> x(out), xd(out + 3);
+    x = ws.data.oMf[frame_].translation();
+    xd = pinocchio::getFrameVelocity(model_, ws.data, frame_, pinocchio::LOCAL_WORLD_ALIGNED)
+             .linear();
+  }
+
+  pinocchio::Model model_;
+  pinocchio::FrameIndex frame_ = 0;
+  int n_ = 0;
+  bool damped_ = false;
+  Vec d_;  // D (diagonal)
+  std::vector<std::unique_ptr<Workspace>> work_;  // work_[k]: OpenMP thread k
+  std::mutex mutex_;                              // one call at a time uses work_
+};
+
+}  // namespace
+
+NB_MODULE(_kernel, m) {
+  m.doc() = "Free-flight step of eq. (3) (ETDRK4 with damping, else RK4), tip kinematics.";
+  nb::class_<Kernel>(m, "Kernel", "Step and tip kinematics of one serialised Pinocchio model.")
+      .def(nb::init<nb::bytes, long, In>(), nb::arg("model"), nb::arg("tip_frame"),
+           nb::arg("damping"),
+           "model: pin.Model.saveToString().encode(); tip_frame: frame index; damping: D (n,).")
+      .def_prop_ro("n", &Kernel::n, "Number of joints n.")
+      .def("step", &Kernel::step, nb::arg("q0").noconvert(), nb::arg("v0").noconvert(),
+           nb::arg("tau").noconvert(), nb::arg("h"), nb::arg("q1").noconvert(),
+           nb::arg("v1").noconvert(), nb::arg("tip").noconvert(), nb::arg("threads") = 1,
+           "One step of length h (ETDRK4 if damped, else RK4) of every row (B, n) into q1, "
+           "v1 and tip (B, 6); "
+           "returns max |v1| (NaN if any v1 is NaN).")
+      .def("tip", &Kernel::tip, nb::arg("q").noconvert(), nb::arg("v").noconvert(),
+           nb::arg("out").noconvert(), "out = [x, xdot] (B, 6) of the tip frame at (q, v).");
+}
