@@ -65,14 +65,10 @@ target_link_libraries(_kernel PRIVATE
   "${PINOCCHIO_LIBRARY}" "${BOOST_SERIALIZATION_LIBRARY}" OpenMP::OpenMP_CXX)
 
 # Installed: site-packages/impactpb/sim/_kernel*.so next to site-packages/cmeel.prefix/lib.
-# The build tree (editable installs) keeps the absolute path of the build's prefix too.
+# Linked with that RPATH from the start: the build never points into pip's temporary build
+# environment, so an install never has to rewrite it.
 set_target_properties(_kernel PROPERTIES
   INSTALL_RPATH "$ORIGIN/../../cmeel.prefix/lib"
-  BUILD_RPATH "${PIN_PREFIX}/lib")
+  BUILD_WITH_INSTALL_RPATH TRUE)
 
 install(TARGETS _kernel LIBRARY DESTINATION impactpb/sim)
-
-# typing stub impactpb/sim/_kernel.pyi of the installed module (nanobind's stubgen)
-nanobind_add_stub(_kernel_stub MODULE _kernel OUTPUT _kernel.pyi
-  PYTHON_PATH $<TARGET_FILE_DIR:_kernel> DEPENDS _kernel)
-install(FILES "${CMAKE_CURRENT_BINARY_DIR}/_kernel.pyi" DESTINATION impactpb/sim)

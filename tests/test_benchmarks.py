@@ -39,6 +39,7 @@ KEYS = (
     "loadavg_start",
     "loadavg_end",
     "environment",
+    "experiment_ratio_to_floor",
 )
 
 
@@ -55,6 +56,8 @@ def test_tiny_preset_writes_the_keys(tmp_path: Path) -> None:
         assert saved["single_ratio_to_floor"] > 0
         assert saved["batch_ratio_to_floor"] > 0
         assert saved["mujoco_ratio"] > 0
+        assert saved["experiment_ratio_to_floor"] > 0
+        assert saved["experiment"]["impacts"] == 20  # the shipped paper run, whole
     else:
         assert "simulator not available" in saved["single"]["pd"]["error"]
 

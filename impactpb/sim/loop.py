@@ -206,6 +206,7 @@ class _Run:
         self.force = np.zeros(batch)
         self.t_last = np.zeros(batch)
         self.alive = np.ones(batch, dtype=bool)
+        self.failed = 0  # number of failed robots
         self.fail_time = np.full(batch, np.nan)
         self.fail_cause = [""] * batch
         self.nan = np.full((batch, n), np.nan)
@@ -282,11 +283,12 @@ class _Run:
         if not self.checked:
             self._check_shapes(q_d, v_d, tau)
         self.tau[:] = tau
-        if not self.alive.all():
+        if self.failed:
             self.tau[~self.alive] = np.nan
         self.force[:] = 0.0
-        for i in np.flatnonzero(self.stepper.in_contact & self.alive):
-            self.force[i] = self._contact_force(int(i), t)
+        if self.stepper.in_contact.any():
+            for i in np.flatnonzero(self.stepper.in_contact & self.alive):
+                self.force[i] = self._contact_force(int(i), t)
         return phase, q_d, v_d
 
     def _check_shapes(self, q_d: Any, v_d: Any, tau: Any) -> None:
@@ -362,6 +364,7 @@ class _Run:
 
     def _fail(self, i: int, t: float, cause: str) -> None:
         self.alive[i] = False
+        self.failed += 1
         self.fail_time[i] = t
         self.fail_cause[i] = cause
         for q, v in self.state:
@@ -376,7 +379,7 @@ class _Run:
 
     def _log_tick(self, t: float, phase: FloatArray, q_d: FloatArray, v_d: FloatArray) -> None:
         q, v = self.state[0]
-        if not self.alive.all():  # rows of a failed robot are NaN
+        if self.failed:  # rows of a failed robot are NaN
             dead = ~self.alive
             q_d, v_d, phase = np.array(q_d), np.array(v_d), np.array(phase)
             q_d[dead] = v_d[dead] = np.nan
