@@ -185,7 +185,9 @@ class Kernel {
     finite("h", h);
     if (threads < 1)
       throw nb::value_error(("threads: expected >= 1, got " + std::to_string(threads)).c_str());
-    std::vector<double> vmax(std::max(1, threads), 0.0);
+    // one accumulator per thread, a cache line apart (no false sharing between threads)
+    constexpr size_t kStride = 64 / sizeof(double);
+    std::vector<double> vmax(kStride * static_cast<size_t>(std::max(1, threads)), 0.0);
     {
       nb::gil_scoped_release release;
       std::lock_guard<std::mutex> lock(mutex_);
@@ -193,9 +195,10 @@ class Kernel {
         step_row(ws, q0.data() + b * n_, v0.data() + b * n_, tau.data() + b * n_, h,
                  q1.data() + b * n_, v1.data() + b * n_);
         tip_row(ws, q1.data() + b * n_, v1.data() + b * n_, tip.data() + b * 6);
+        double& m = vmax[kStride * static_cast<size_t>(tid)];
         for (int i = 0; i < n_; ++i) {  // NaN-sticky max |v1|
           const double a = std::abs(v1.data()[b * n_ + i]);
-          if (!(a <= vmax[tid]) && !std::isnan(vmax[tid])) vmax[tid] = a;
+          if (!(a <= m) && !std::isnan(m)) m = a;
         }
       });
     }
