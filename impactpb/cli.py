@@ -26,6 +26,7 @@ matplotlib are imported by the commands that need them.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 import traceback
@@ -618,6 +619,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         _err("interrupted")
         return 130
+    except BrokenPipeError:  # the reader went away (``impactpb configs | head``): not an error
+        sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - Python flushes stdout at exit
+        return 0
     except Exception as err:  # a bug: say so in one line, full traceback with --debug
         if debug:
             traceback.print_exc()

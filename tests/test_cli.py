@@ -558,3 +558,16 @@ def test_mutated_configs_never_show_a_traceback(
         assert len(err.strip().splitlines()) == 1 and err.startswith("error: "), err
     else:
         assert out.strip().endswith("ok: the config is valid")
+
+
+def test_a_closed_pipe_is_not_an_error() -> None:
+    """``impactpb configs | true``: the reader goes away, the command exits 0 quietly."""
+    import subprocess
+    import sys
+
+    proc = subprocess.run(
+        f"{sys.executable} -m impactpb configs | true", shell=True, capture_output=True,
+        text=True, timeout=120,
+    )
+    assert proc.returncode == 0
+    assert "error" not in proc.stderr
