@@ -173,19 +173,7 @@ class Robot:
         self._gravity = _frozen(g)
         model.gravity = pin.Motion(self._gravity.copy(), np.zeros(3))
 
-        d: FloatArray | None
-        if damping is None:
-            d = np.array(model.damping, dtype=float)
-        else:
-            d = _to_float(damping)
-            if d is None or d.shape != (self._n,) or not np.all(np.isfinite(d)):
-                raise URDFError(
-                    source,
-                    f"damping: expected {self._n} finite values [N·m·s/rad] for a "
-                    f"{self._n}-joint robot, got {_describe(damping)}",
-                )
-            if np.any(d < 0):
-                raise URDFError(source, f"damping: values must be >= 0, got {d.tolist()}")
+        d = self._joint_vector(source, "damping", damping, model.damping, "N·m·s/rad")
         self._damping = _frozen(d)
         model.damping[:] = self._damping  # informative only: Pinocchio's ABA ignores it
         self._armature = _frozen(self._joint_vector(source, "armature", armature,

@@ -560,7 +560,7 @@ def test_build_returns_inspectable_parts(built: Any) -> None:
         (["reference.q_seed=[0, 0, 0]"], "reference.q_seed",
          "expected 2 values for a 2-joint robot, got 3 (from --set)"),
         (["robot.damping=[0.1]"], "robot.damping",
-         "expected 2 finite values [N·m·s/rad] for a 2-joint robot, got [0.1]"),
+         "expected 2 finite values >= 0 [N·m·s/rad] for a 2-joint robot, got [0.1]"),
         (["robot.armature=[0.1, 0, 0]"], "robot.armature",
          "expected 2 finite values >= 0 [kg·m^2] for a 2-joint robot, got [0.1, 0.0, 0.0]"),
         (["initial.dq=[0.1, 0.1, 0.1]", "initial.ddq=[0, 0, 0]"], "initial.dq",
