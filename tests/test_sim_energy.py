@@ -182,3 +182,30 @@ def test_an_arm_with_stiff_urdf_damping_runs_stably() -> None:
     rises = np.diff(energy)
     assert rises.max() <= 1e-9 * np.abs(energy).max()
     assert energy[-1] < energy[0] - 1.0  # it did move and dissipate [J]
+
+
+def test_stiff_urdf_damping_in_sustained_contact_is_stable() -> None:
+    """xArm7 (URDF damping) falls onto a plane with e = 0 and rests on it: the constrained
+    dynamics, RK4 in substeps for its stiff damping, stays finite and dissipative."""
+    import pinocchio as pin
+
+    arm = Robot.from_example_robot_data("xarm7")
+    q0 = np.array([0.5, 0.4, -0.3, 1.2, 0.2, 1.0, 0.1])
+    far = Plane((0.0, 0.0, -10.0), (0.0, 0.0, 1.0))
+    free = simulate(Plant(arm, far, 0.0), ZeroTorque(arm.n), None,
+                    InitialState(q0, np.zeros(arm.n)), SimSettings(duration=0.3))
+    x0, x1 = arm.tip_position(q0), arm.tip_position(free.q[-1])
+    move = (x1 - x0) / np.linalg.norm(x1 - x0)
+    plane = Plane(x0 + 0.3 * (x1 - x0), -move)  # crossed on the way, free side at the start
+    traj = simulate(Plant(arm, plane, 0.0), ZeroTorque(arm.n), None,
+                    InitialState(q0, np.zeros(arm.n)), SimSettings(duration=2.0))
+    assert traj.failure is None and np.all(np.isfinite(traj.q))
+    assert traj.n_impacts >= 1 and traj.contact_start.size >= 1
+    assert traj.in_contact.sum() > 100  # it rested on the plane
+    assert traj.sdf.min() > -1e-9
+    model, data = arm.model, arm.model.createData()
+    energy = np.array([
+        pin.computeKineticEnergy(model, data, q, v) + pin.computePotentialEnergy(model, data, q)
+        for q, v in zip(traj.q, traj.v, strict=True)
+    ])
+    assert np.diff(energy).max() <= 1e-6 * np.abs(energy).max()

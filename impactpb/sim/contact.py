@@ -46,6 +46,9 @@ _LWA = pin.LOCAL_WORLD_ALIGNED
 PROJECTION_TOL = 1e-15
 #: Gauss-Newton iterations of the position projection.
 PROJECTION_ITERATIONS = 6
+#: Largest h·λ_max of one RK4 substep in contact, λ_max the fastest decay rate of the
+#: damping (largest eigenvalue of M⁻¹D); RK4 is stable up to 2.78 on the negative axis.
+DAMPING_STEP = 1.0
 
 
 class ContactDynamics:
@@ -118,7 +121,40 @@ class ContactDynamics:
 
         Returns:
             The contact force λ [N] at the start of the step.
+
+        With joint damping the step is cut into substeps of ``h·λ_max <= DAMPING_STEP``
+        (explicit RK4 on a stiff damping diverges; the free flight's exponential scheme is
+        in the kernel, contact is rare enough to pay the substeps).
         """
+        parts = self._substeps(q, h)
+        if parts == 1:
+            return self._rk4(q, v, tau, h, q_out, v_out)
+        lam0 = self._rk4(q, v, tau, h / parts, q_out, v_out)
+        for _ in range(parts - 1):
+            self._rk4(q_out.copy(), v_out.copy(), tau, h / parts, q_out, v_out)
+        return lam0
+
+    def _substeps(self, q: FloatArray, h: float) -> int:
+        """RK4 substeps that keep ``h·λ_max`` of the damping within ``DAMPING_STEP``."""
+        if not self._damped:
+            return 1
+        mass = pin.crba(self.model, self.data, q)
+        mass = np.triu(mass) + np.triu(mass, 1).T
+        # λ_max(M⁻¹D) = ‖C⁻¹ √D‖₂² with M = C Cᵀ
+        scaled = np.linalg.solve(np.linalg.cholesky(mass), np.diag(np.sqrt(self.damping)))
+        rate = float(np.linalg.norm(scaled, 2) ** 2)
+        return max(1, math.ceil(h * rate / DAMPING_STEP))
+
+    def _rk4(
+        self,
+        q: FloatArray,
+        v: FloatArray,
+        tau: FloatArray,
+        h: float,
+        q_out: FloatArray,
+        v_out: FloatArray,
+    ) -> float:
+        """One classical RK4 step (see :meth:`step`); returns λ [N] at its start."""
         half = 0.5 * h
         a1, lam0 = self.solve(q, v, tau)
         q2, v2 = q + half * v, v + half * a1
