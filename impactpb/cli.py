@@ -94,6 +94,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--html", action="store_true",
                      help="also write DIR/scene.html (self-contained 3D animation)")
     run.add_argument("--no-figures", action="store_true", help="do not write DIR/figures")
+    run.add_argument("--overwrite", action="store_true",
+                     help="write DIR even while another run holds its lock (the last to "
+                          "finish wins; each result stays whole)")
     run.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
     run.add_argument("--viz", action="store_true",
                      help="watch the run live in a meshcat viewer")
@@ -279,7 +282,7 @@ def _describe_controller(c: dict[str, Any]) -> str:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from impactpb import outputs
+    from impactpb.run_dir import RunDirectory
 
     exp = _load(args)
     out_dir = Path(args.out) if args.out is not None else Path("runs") / exp.name
@@ -293,6 +296,34 @@ def _cmd_run(args: argparse.Namespace) -> int:
     callback: Any = progress
     if watch is not None:
         callback = watch if progress is None else _chain(progress, watch)
+
+    # the run is written into a staging sibling and swapped into place whole (run_dir)
+    with RunDirectory(out_dir, overwrite=args.overwrite) as run_dir:
+        metrics, written = _run_into(args, exp, built, callback, progress, watch,
+                                     run_dir.staging)
+        failure: SimulationError | None = metrics.pop("_failure", None)
+        run_dir.commit()
+    if failure is not None:
+        _err(f"{failure}; partial trajectory and metrics saved in {out_dir}")
+        if args.debug:
+            traceback.print_exception(failure)
+        return EXIT_FAILURE
+    if not args.quiet:
+        _summary(exp, metrics, out_dir, written)
+    return EXIT_OK
+
+
+def _run_into(
+    args: argparse.Namespace,
+    exp: Any,
+    built: Any,
+    callback: Any,
+    progress: Any,
+    watch: Any,
+    out_dir: Path,
+) -> tuple[dict[str, Any], list[str]]:
+    """Simulate and write the run files into ``out_dir``; metrics (with ``_failure``)."""
+    from impactpb import outputs
 
     failure: SimulationError | None = None
     trajectory: Any = None
@@ -321,15 +352,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     finally:
         if watch is not None:
             watch.finish(trajectory)
-
-    if failure is not None:
-        _err(f"{failure}; partial trajectory and metrics saved in {out_dir}")
-        if args.debug:
-            traceback.print_exception(failure)
-        return EXIT_FAILURE
-    if not args.quiet:
-        _summary(exp, metrics, out_dir, written)
-    return EXIT_OK
+    metrics["_failure"] = failure
+    return metrics, written
 
 
 def _chain(*callbacks: Any) -> Any:
