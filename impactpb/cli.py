@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
 import time
 import traceback
@@ -36,7 +37,13 @@ from typing import TYPE_CHECKING, Any, TextIO
 
 import numpy as np
 
-from impactpb.errors import ImpactPBError, InputError, SimulationError
+from impactpb.errors import (
+    ImpactPBError,
+    InputError,
+    SimulationError,
+    SimulationInterrupted,
+    Terminated,
+)
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
     from impactpb.config import BuiltExperiment, Experiment
@@ -297,12 +304,20 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if watch is not None:
         callback = watch if progress is None else _chain(progress, watch)
 
-    # the run is written into a staging sibling and swapped into place whole (run_dir)
-    with RunDirectory(out_dir, overwrite=args.overwrite) as run_dir:
-        metrics, written = _run_into(args, exp, built, callback, progress, watch,
-                                     run_dir.staging)
-        failure: SimulationError | None = metrics.pop("_failure", None)
-        run_dir.commit()
+    # the run is written into a staging sibling and swapped into place whole (run_dir);
+    # SIGTERM stops the simulation like Ctrl-C, and the partial run is saved
+    previous = signal.signal(signal.SIGTERM, _terminate)
+    try:
+        with RunDirectory(out_dir, overwrite=args.overwrite) as run_dir:
+            metrics, written = _run_into(args, exp, built, callback, progress, watch,
+                                         run_dir.staging)
+            failure: SimulationError | None = metrics.pop("_failure", None)
+            run_dir.commit()
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    if isinstance(failure, SimulationInterrupted):
+        _err(f"{failure}; partial trajectory and metrics saved in {out_dir}")
+        return 143 if failure.signal_name == "SIGTERM" else 130
     if failure is not None:
         _err(f"{failure}; partial trajectory and metrics saved in {out_dir}")
         if args.debug:
@@ -311,6 +326,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if not args.quiet:
         _summary(exp, metrics, out_dir, written)
     return EXIT_OK
+
+
+def _terminate(signum: int, frame: Any) -> None:
+    raise Terminated()
 
 
 def _run_into(
@@ -583,7 +602,18 @@ def _cmd_view(args: argparse.Namespace) -> int:
     q_d = np.asarray(traj.q_d)
     batch = q.shape[0] if q.ndim == 3 else 1
     interactive = sys.stdin.isatty()
-    with LiveViewer(robot, surface, n_robots=batch) as viewer:
+    # SIGTERM ends the replay like Ctrl-C, so that the viewer stops its meshcat server
+    previous = signal.signal(signal.SIGTERM, _terminate)
+    try:
+        return _view(args, robot, surface, traj, q, q_d, batch, interactive, LiveViewer)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _view(args: argparse.Namespace, robot: Any, surface: Any, traj: Any, q: Any, q_d: Any,
+          batch: int, interactive: bool, viewer_type: Any) -> int:
+    terminated = False
+    with viewer_type(robot, surface, n_robots=batch) as viewer:
         print(f"meshcat viewer: {viewer.url}", flush=True)
         time.sleep(args.delay)  # time to open the page before the replay starts
         try:
@@ -597,9 +627,9 @@ def _cmd_view(args: argparse.Namespace) -> int:
                     break
             if interactive:
                 input("replay done; press Enter to stop the viewer ")
-        except (KeyboardInterrupt, EOFError):
-            pass
-    return EXIT_OK
+        except (KeyboardInterrupt, EOFError) as err:
+            terminated = isinstance(err, Terminated)
+    return 143 if terminated else EXIT_OK
 
 
 # ================================================================================= main
@@ -640,9 +670,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             traceback.print_exc()
         _err(str(err))
         return EXIT_FAILURE
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as err:
         _err("interrupted")
-        return 130
+        return 143 if isinstance(err, Terminated) else 130
     except BrokenPipeError:  # the reader went away (``impactpb configs | head``): not an error
         sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - Python flushes stdout at exit
         return 0

@@ -110,6 +110,10 @@ class PenetrationError(InputError):
     """An initial state has the tip inside the surface (f < 0)."""
 
 
+class RunDirInconsistentError(InputError):
+    """A run directory whose files do not belong to one run (``outputs.load_run``)."""
+
+
 class SimulationError(ImpactPBError):
     """The simulation failed (divergence, NaN); the partial trajectory is kept.
 
@@ -133,3 +137,27 @@ class SimulationError(ImpactPBError):
         self.trajectory = trajectory
         who = "" if robot is None else f" (robot {robot})"
         super().__init__(f"simulation failed at t = {time:.6f} s{who}: {cause}")
+
+
+class SimulationInterrupted(SimulationError):
+    """The run was interrupted (SIGINT / SIGTERM); the trajectory up to there is kept.
+
+    Attributes:
+        signal_name: ``"SIGINT"`` or ``"SIGTERM"``.
+    """
+
+    def __init__(
+        self, time: float, trajectory: object | None = None, signal_name: str = "SIGINT"
+    ) -> None:
+        super().__init__(time, f"interrupted ({signal_name})", None, trajectory)
+        self.signal_name = signal_name
+        self.args = (f"simulation interrupted at t = {time:.6f} s ({signal_name})",)
+
+    def __str__(self) -> str:
+        return str(self.args[0])
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised like Ctrl-C so that a run stops the same way and keeps its data."""
+
+    signal_name = "SIGTERM"

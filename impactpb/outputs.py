@@ -9,14 +9,15 @@ Layout (also in ``docs/architecture.md``)::
     DIR/figures/*.png     :func:`impactpb.viz.write_figures` (optional)
     DIR/scene.html        self-contained meshcat animation (optional)
 
-A failed run (:class:`~impactpb.errors.SimulationError`) still writes its partial
-trajectory and its metrics, with ``"status": "failed"`` and the cause.
+A failed or interrupted run (:class:`~impactpb.errors.SimulationError`) still writes its
+partial trajectory and its metrics, with its ``status`` and the cause.
 
 metrics.json keys (single robot; a batch has the per-robot values under ``robots`` and the
 worst case over the batch under ``worst``):
 
 =============================== ====================================================
-``status``                      ``"ok"`` or ``"failed"``; ``failure``: time [s], cause,
+``status``                      ``ok``, ``failed``, ``interrupted`` or ``diverged``
+                                (:func:`run_status`); ``failure``: time [s], cause,
                                 robot index (null when ok)
 ``simulated_time``              last logged time [s]
 ``wall_time``                   wall-clock time of the simulation [s]
@@ -35,6 +36,9 @@ worst case over the batch under ``worst``):
 ``reference_design``            the reference's design summary: c_wmax (13), c_v (14),
                                 normal impact/exit speeds [m/s], stroke [m], ...
 ``versions``                    impactpb, pinocchio, numpy, python
+``files``                       what the other files hold: ``config_sha256`` of
+                                config.yaml, the trajectory's ``rows`` and ``impacts``;
+                                :func:`load_run` refuses a directory that disagrees
 =============================== ====================================================
 
 Errors (Δq) are null when the run has no reference (``controller: none`` with an absolute
@@ -43,6 +47,7 @@ initial state). JSON has no NaN: undefined values are written as null.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import platform
@@ -53,7 +58,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from impactpb.errors import InputError
+from impactpb.errors import InputError, RunDirInconsistentError, SimulationInterrupted
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
     from impactpb.config import Experiment
@@ -246,10 +251,9 @@ def compute_metrics(
             steps = meta.get(key)
     if steps is None:
         steps = max(int(t.size) - 1, 0)
+    status = run_status(failure)
     if failure is None and getattr(trajectory, "failure", None):
         status = "failed"  # a robot of a batch failed without stopping the others
-    else:
-        status = "ok" if failure is None else "failed"
     out: dict[str, Any] = {
         "status": status,
         "failure": None
@@ -275,6 +279,22 @@ def compute_metrics(
     out["versions"] = versions()
     cleaned: dict[str, Any] = _clean(out)
     return cleaned
+
+
+def run_status(failure: SimulationError | None) -> str:
+    """The ``status`` of a run in metrics.json.
+
+    Returns:
+        ``ok``; ``interrupted`` (SIGINT / SIGTERM); ``diverged`` (NaN, or a speed beyond
+        ``sim.max_speed``); ``failed`` (any other simulation error).
+    """
+    if failure is None:
+        return "ok"
+    if isinstance(failure, SimulationInterrupted):
+        return "interrupted"
+    if failure.cause.startswith(("divergence", "the state became NaN")):
+        return "diverged"
+    return "failed"
 
 
 def write_metrics(path: str | Path, metrics: Mapping[str, Any]) -> Path:
@@ -331,7 +351,7 @@ def write_run(
             metrics = compute_metrics(trajectory, robot, period, overrun, wall_time, failure)
         else:
             metrics = _clean({
-                "status": "failed" if failure is not None else "ok",
+                "status": run_status(failure),
                 "failure": None if failure is None else {
                     "time": failure.time, "cause": failure.cause, "robot": failure.robot
                 },
@@ -340,11 +360,39 @@ def write_run(
             })
         if design is not None:
             metrics["reference_design"] = _clean(design)
+        metrics["files"] = _file_record(out, trajectory)
         write_metrics(out / METRICS_FILE, metrics)
     except OSError as err:
         raise InputError(f"{err.filename or out}: cannot write the run: "
                          f"{err.strerror or err}") from err
     return metrics
+
+
+def _file_record(out: Path, trajectory: Trajectory | None) -> dict[str, Any]:
+    """What metrics.json vouches for: the config's hash and the trajectory's counts."""
+    record: dict[str, Any] = {
+        "config_sha256": hashlib.sha256((out / CONFIG_FILE).read_bytes()).hexdigest(),
+    }
+    if trajectory is not None:
+        record["rows"] = int(np.asarray(trajectory.t).size)
+        record["impacts"] = int(np.sum(trajectory.impact_count))
+    return record
+
+
+def _check_files(path: Path, metrics: Mapping[str, Any], trajectory: Trajectory) -> None:
+    """Refuse a run directory whose files do not belong together."""
+    record = metrics.get("files")
+    if not isinstance(record, Mapping):
+        return  # written before the record existed
+    digest = hashlib.sha256((path / CONFIG_FILE).read_bytes()).hexdigest()
+    found = {"config_sha256": digest, "rows": int(np.asarray(trajectory.t).size),
+             "impacts": int(np.sum(trajectory.impact_count))}
+    for key, value in found.items():
+        if key in record and record[key] != value:
+            raise RunDirInconsistentError(
+                f"{path}: its files do not belong to one run: {METRICS_FILE} records "
+                f"{key} = {record[key]}, the directory has {value}"
+            )
 
 
 @dataclass(frozen=True)
@@ -375,6 +423,8 @@ def load_run(run_dir: str | Path) -> RunRecord:
 
     Raises:
         InputError: The directory or one of its files is missing or unreadable.
+        RunDirInconsistentError: Its files do not belong to one run (the config's hash or
+            the trajectory's row and impact counts differ from what metrics.json records).
     """
     path = Path(run_dir)
     if not path.is_dir():
@@ -396,4 +446,5 @@ def load_run(run_dir: str | Path) -> RunRecord:
             metrics = json.loads((path / METRICS_FILE).read_text(encoding="utf-8"))
         except (OSError, ValueError) as err:
             raise InputError(f"{path / METRICS_FILE}: cannot read the metrics: {err}") from err
+    _check_files(path, metrics, trajectory)
     return RunRecord(path=path, experiment=experiment, trajectory=trajectory, metrics=metrics)

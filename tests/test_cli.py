@@ -318,7 +318,7 @@ def test_simulation_failure_exits_1_and_saves_the_partial_run(tmp_path: Path) ->
     line = assert_one_line_error(err, r"^error: simulation failed at t = ")
     assert f"partial trajectory and metrics saved in {out_dir}" in line
     metrics = json.loads((out_dir / "metrics.json").read_text())
-    assert metrics["status"] == "failed" and metrics["failure"]["cause"]
+    assert metrics["status"] == "diverged" and metrics["failure"]["cause"]
     assert (out_dir / "trajectory.npz").is_file() and (out_dir / "config.yaml").is_file()
 
 
@@ -571,3 +571,27 @@ def test_a_closed_pipe_is_not_an_error() -> None:
     )
     assert proc.returncode == 0
     assert "error" not in proc.stderr
+
+
+def test_view_stopped_by_sigterm_closes_its_viewer(
+    tmp_path: Path, fake_viewer: type[FakeViewer], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """SIGTERM during the replay: the viewer (its meshcat server) is closed, exit 143."""
+    import signal
+
+    run_dir = tmp_path / "run"
+    code, _, err = run_cli(["run", str(PASSIVE), "--out", str(run_dir), "--no-figures",
+                            "--quiet", "--set", "sim.duration=0.2"])
+    assert code == 0, err
+
+    def killed(self: FakeViewer, *args: Any, **kwargs: Any) -> int:
+        os.kill(os.getpid(), signal.SIGTERM)
+        return 1
+
+    monkeypatch.setattr(fake_viewer, "replay", killed)
+    before = signal.getsignal(signal.SIGTERM)
+    code, _, err = run_cli(["view", str(run_dir), "--delay", "0", "--loop"])
+    assert code == 143, err
+    (viewer,) = fake_viewer.instances
+    assert viewer.closed
+    assert signal.getsignal(signal.SIGTERM) == before  # the handler is restored

@@ -103,3 +103,40 @@ def test_a_killed_run_leaves_the_earlier_or_the_new_run_whole(tmp_path: Path) ->
     assert len(seen) >= 2  # some kills came after the swap, some before
     assert main([*RUN, "--out", str(out), "--set", "sim.duration=0.2"]) == 0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]  # killed writers' leftovers
+
+
+@pytest.mark.parametrize(("sig", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_an_interrupted_run_keeps_what_it_computed(tmp_path: Path, sig: int, code: int) -> None:
+    out = tmp_path / "run"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "impactpb", *RUN, "--out", str(out),
+         "--set", "sim.duration=500"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+    )
+    time.sleep(6.0)
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == code, err
+    assert "partial trajectory and metrics saved" in err
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["status"] == "interrupted"
+    traj = load_run(out).trajectory
+    assert 0.0 < float(traj.t[-1]) < 500.0
+    assert metrics["simulated_time"] == pytest.approx(float(traj.t[-1]))
+    assert metrics["failure"]["time"] == pytest.approx(float(traj.t[-1]), abs=2e-3)
+
+
+def test_load_run_refuses_files_of_different_runs(tmp_path: Path) -> None:
+    from impactpb.errors import RunDirInconsistentError
+
+    a, b = tmp_path / "a", tmp_path / "b"
+    assert main([*RUN, "--out", str(a), "--set", "sim.duration=0.3"]) == 0
+    assert main([*RUN, "--out", str(b), "--set", "sim.duration=0.4"]) == 0
+    files = json.loads((a / "metrics.json").read_text())["files"]
+    assert files["rows"] == load_run(a).trajectory.t.size and len(files["config_sha256"]) == 64
+    (a / "trajectory.npz").write_bytes((b / "trajectory.npz").read_bytes())  # mixed by hand
+    with pytest.raises(RunDirInconsistentError, match="rows = "):
+        load_run(a)
+    (b / "config.yaml").write_text((b / "config.yaml").read_text() + "# edited\n")
+    with pytest.raises(RunDirInconsistentError, match="config_sha256"):
+        load_run(b)
