@@ -159,6 +159,18 @@ class CycleMemory:
         return self._grid
 
     @property
+    def robot_buffers(self) -> tuple[NDArray[Any], ...]:
+        """The live (writable) buffers of robot 0, for the simulator's native ticks.
+
+        ``(memory (K, n), record (K, n), record_phase (K,), recorded (K,) bool,
+        anchor (1,), last (1,) intp)``: what :meth:`locate_one` and the B = 1 path of
+        :meth:`RepetitiveController.torque` read and write. A caller writing them must
+        follow those rules exactly (the simulator's compiled ticks do, see
+        :mod:`impactpb.sim.kernel`); valid until the next :meth:`reset`.
+        """
+        return (*self._one, self._anchor, self._last)
+
+    @property
     def memory(self) -> FloatArray:
         """The feedforward memory ``(B, K, n)`` [N·m] (read-only view).
 
@@ -222,10 +234,10 @@ class CycleMemory:
         valid = (s <= self.horizon) & (k >= 0) & (k < self.size)
         if valid.all():
             k_int = k.astype(np.intp)
-            self._last = k_int.copy()
+            self._last[:] = k_int
         else:
             k_int = np.where(valid, k, 0).astype(np.intp)
-            self._last = np.where(valid, k_int, -1)
+            self._last[:] = np.where(valid, k_int, -1)
         return k_int, valid
 
     def locate_one(self, s: float) -> int:

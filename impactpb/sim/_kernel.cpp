@@ -42,6 +42,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cstdint>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -52,6 +53,9 @@
 namespace nb = nanobind;
 using In = nb::ndarray<const double, nb::c_contig, nb::device::cpu>;
 using Out = nb::ndarray<double, nb::c_contig, nb::device::cpu>;
+using OutBool = nb::ndarray<bool, nb::c_contig, nb::device::cpu>;
+using OutInt = nb::ndarray<int64_t, nb::c_contig, nb::device::cpu>;
+using OutKind = nb::ndarray<int8_t, nb::c_contig, nb::device::cpu>;
 using Vec = Eigen::VectorXd;
 using Mat = Eigen::MatrixXd;
 using CRow = Eigen::Map<const Vec>;
@@ -115,6 +119,183 @@ void phi_functions(double z, double* phi) {
     for (int k = 0; k < K; ++k) phi[k + 1] = (phi[k] - kInvFact[k]) / z;
   }
 }
+
+
+template <class A>
+void check_vector(const char* name, const A& a, size_t size) {
+  if (a.ndim() == 1 && a.shape(0) == size) return;
+  throw nb::value_error((std::string(name) + ": expected shape (" + std::to_string(size) +
+                         ",), got " + shape_str(a)).c_str());
+}
+
+Vec to_vec(const char* name, const In& a, size_t size) {
+  check_vector(name, a, size);
+  return CRow(a.data(), static_cast<Eigen::Index>(size));
+}
+
+// The constants of a run of native ticks (Kernel.run_ticks): the digital clock and event
+// thresholds of SimSettings, the PD gains of eq. (20) (diagonal), the cubic reference of
+// Section V (CubicImpactReference, held beyond its duration), the plane f = nᵀ(x − p) and,
+// for the repetitive controller (32)-(33), the live numpy buffers of its CycleMemory
+// (robot 0), which the ticks read and write exactly as RepetitiveController's B = 1 path.
+class TickPlan {
+ public:
+  TickPlan(int n, double dt, double duration, long ticks, long log_every, double dip_margin,
+           double max_speed, double phase_min, In kv, In kp, In coefficients,
+           double ref_duration, In normal, In point)
+      : n(n), dt(dt), duration(duration), ticks(ticks), log_every(log_every),
+        dip_margin(dip_margin), max_speed(max_speed), phase_min(phase_min),
+        ref_duration(ref_duration) {
+    if (n < 1) throw nb::value_error("n: expected >= 1");
+    if (log_every < 1) throw nb::value_error("log_every: expected >= 1");
+    nkv = -to_vec("kv", kv, n);
+    nkp = -to_vec("kp", kp, n);
+    check_shape("coefficients", coefficients, 4, n, "(4, n)");
+    for (int r = 0; r < 4; ++r) c[r] = CRow(coefficients.data() + r * n, n);
+    dc2 = 2.0 * c[2];
+    dc3 = 3.0 * c[3];
+    const Vec nv = to_vec("normal", normal, 3), pv = to_vec("point", point, 3);
+    for (int i = 0; i < 3; ++i) nrm[i] = nv[i], pt[i] = pv[i];
+    q_hold = Vec(n);
+    Vec v_unused(n);
+    cubic(ref_duration, q_hold.data(), v_unused.data());
+  }
+
+  void set_memory(double alpha_, double beta_, double mem_dt_, double horizon_, Out memory_,
+                  Out record_, Out record_phase_, OutBool recorded_, Out anchor_,
+                  OutInt last_) {
+    const size_t K = memory_.ndim() == 2 ? memory_.shape(0) : 0;
+    check_shape("memory", memory_, K, n, "(K, n)");
+    check_shape("record", record_, K, n, "(K, n)");
+    check_vector("record_phase", record_phase_, K);
+    check_vector("recorded", recorded_, K);
+    check_vector("anchor", anchor_, 1);
+    check_vector("last", last_, 1);
+    learn = true;
+    alpha = alpha_;
+    nbeta = -beta_;
+    mem_dt = mem_dt_;
+    horizon = horizon_;
+    size = static_cast<long>(K);
+    memory = memory_, record = record_, record_phase = record_phase_, recorded = recorded_;
+    anchor = anchor_, last = last_;
+  }
+
+  // q_r, q̇_r of the cubic at phase x (no hold): CubicImpactReference._stacked's Horner.
+  void cubic(double x, double* q, double* v) const {
+    for (int i = 0; i < n; ++i) {
+      q[i] = ((c[3][i] * x + c[2][i]) * x + c[1][i]) * x + c[0][i];
+      v[i] = ((0.0 * x + dc3[i]) * x + dc2[i]) * x + c[1][i];
+    }
+  }
+
+  // CubicImpactReference.evaluate: held at q_r(Td + Ts), q̇_r = 0 beyond the duration.
+  void reference(double x, double* q, double* v) const {
+    if (x > ref_duration) {
+      for (int i = 0; i < n; ++i) q[i] = q_hold[i], v[i] = 0.0;
+    } else {
+      cubic(x, q, v);
+    }
+  }
+
+  // CycleMemory.locate_one: cycle-anchored nearest index, -1 off the grid.
+  long locate(double s) const {
+    double& a0 = anchor.data()[0];
+    int64_t& last_k = last.data()[0];
+    if (!(std::isfinite(s) && s <= horizon)) {
+      if (std::isnan(a0) && std::isfinite(s)) a0 = s - std::nearbyint(s / mem_dt) * mem_dt;
+      last_k = -1;
+      return -1;
+    }
+    double a = a0;
+    if (a != a) {
+      a = s - std::nearbyint(s / mem_dt) * mem_dt;
+      a0 = a;
+    }
+    const double k = std::nearbyint((s - a) / mem_dt);
+    const long idx = (0.0 <= k && k < static_cast<double>(size)) ? static_cast<long>(k) : -1;
+    last_k = idx;
+    return idx;
+  }
+
+  // τ of PassivityPD._torque (diagonal gains), or of RepetitiveController._torque's B = 1
+  // path with its record writes: the same float operations in the same order.
+  void torque(double s, const double* q, const double* v, const double* qd, const double* vd,
+              double* tau) const {
+    for (int i = 0; i < n; ++i) {
+      tau[i] = (v[i] - vd[i]) * nkv[i];
+      const double dq = (q[i] - qd[i]) * nkp[i];
+      tau[i] += dq;
+    }
+    if (!learn) return;
+    const long k1 = locate(s);
+    if (k1 < 0) {
+      for (int i = 0; i < n; ++i) tau[i] += 0.0;
+      return;
+    }
+    const double* u = memory.data() + k1 * n;
+    double* inc = record.data() + k1 * n;
+    for (int i = 0; i < n; ++i) {
+      tau[i] += u[i];
+      double w = (q[i] - qd[i]) * alpha;
+      w += v[i] - vd[i];
+      w *= nbeta;
+      inc[i] = w;
+    }
+    record_phase.data()[k1] = s;
+    recorded.data()[k1] = true;
+  }
+
+  // (f, ḟ) of the tip [x, ẋ] on the plane: TipGap.from_tips with Plane.distance_and_normal.
+  void gap(const double* tip, double& f, double& fd) const {
+    f = (tip[0] - pt[0]) * nrm[0] + (tip[1] - pt[1]) * nrm[1] + (tip[2] - pt[2]) * nrm[2];
+    fd = nrm[0] * tip[3] + nrm[1] * tip[4] + nrm[2] * tip[5];
+  }
+
+  int n;
+  double dt, duration;
+  long ticks, log_every;
+  double dip_margin, max_speed, phase_min;
+  Vec nkv, nkp;             // −K_v, −K_p (diagonals)
+  std::array<Vec, 4> c;     // cubic coefficients, row r multiplies s^r
+  Vec dc2, dc3, q_hold;     // 2 c2, 3 c3; q_r(Td + Ts)
+  double ref_duration;
+  double nrm[3] = {}, pt[3] = {};
+  bool learn = false;
+  double alpha = 0.0, nbeta = 0.0, mem_dt = 1.0, horizon = 0.0;
+  long size = 0;
+  Out memory, record, record_phase, anchor;
+  OutBool recorded;
+  OutInt last;
+};
+
+// The tick rows of the Recorder (robot 0): t (N,), q, v, τ, q_d, q̇_d (N, n), sdf, phase,
+// force (N,), in_contact (N,) bool, kind (N,) int8.
+class TickLog {
+ public:
+  TickLog(int n, Out t_, Out q_, Out v_, Out tau_, Out qd_, Out vd_, Out sdf_, Out phase_,
+          Out force_, OutBool contact_, OutKind kind_)
+      : t(t_), q(q_), v(v_), tau(tau_), qd(qd_), vd(vd_), sdf(sdf_), phase(phase_),
+        force(force_), contact(contact_), kind(kind_) {
+    if (t.ndim() != 1) throw nb::value_error("t: expected a 1-D array");
+    cap = t.shape(0);
+    check_shape("q", q, cap, n, "(N, n)");
+    check_shape("v", v, cap, n, "(N, n)");
+    check_shape("tau", tau, cap, n, "(N, n)");
+    check_shape("q_d", qd, cap, n, "(N, n)");
+    check_shape("v_d", vd, cap, n, "(N, n)");
+    check_vector("sdf", sdf, cap);
+    check_vector("phase", phase, cap);
+    check_vector("force", force, cap);
+    check_vector("in_contact", contact, cap);
+    check_vector("kind", kind, cap);
+  }
+
+  size_t cap = 0;
+  Out t, q, v, tau, qd, vd, sdf, phase, force;
+  OutBool contact;
+  OutKind kind;
+};
 
 using Arr = Eigen::ArrayXd;
 
@@ -208,6 +389,91 @@ class Kernel {
       m = std::max(m, x);
     }
     return m;
+  }
+
+  // Ticks k0 <= k < k_end of one robot (B = 1, one step per tick) under plan p, as the
+  // Python loop runs them; see impactpb.sim.kernel.RobotKernel.run_ticks.
+  nb::tuple run_ticks(const TickPlan& p, TickLog& log, long k0, long k_end, Out q, Out v,
+                      Out q1, Out v1, Out tip, Out tau, double t_last, double f0, double fd0,
+                      long row0) {
+    if (p.n != n_) throw nb::value_error("plan: built for another joint count");
+    check_shape("q", q, 1, n_, "(1, n)");
+    check_shape("v", v, 1, n_, "(1, n)");
+    check_shape("q1", q1, 1, n_, "(1, n)");
+    check_shape("v1", v1, 1, n_, "(1, n)");
+    check_shape("tau", tau, 1, n_, "(1, n)");
+    check_shape("tip", tip, 1, 6, "(1, 6)");
+    {  // no two of the arrays written share memory
+      const Out* arrays[] = {&q, &v, &q1, &v1, &tip, &tau};
+      const char* names[] = {"q", "v", "q1", "v1", "tip", "tau"};
+      for (int i = 0; i < 6; ++i)
+        for (int j = i + 1; j < 6; ++j) check_disjoint(names[j], *arrays[j], names[i], *arrays[i]);
+    }
+    if (k0 < 0 || k_end > p.ticks || k0 > k_end)
+      throw nb::value_error("expected 0 <= k0 <= k_end <= ticks");
+    const long logged = (k_end - 1) / p.log_every - (k0 - 1) / p.log_every +
+                        ((k0 == 0) ? 1 : 0);  // multiples of log_every in [k0, k_end)
+    if (row0 < 0 || static_cast<size_t>(row0 + logged) > log.cap)
+      throw nb::value_error("log: not enough rows reserved");
+    long k = k0, row = row0;
+    double f = f0, fd = fd0, vmax = std::numeric_limits<double>::quiet_NaN();
+    bool diverged = false;
+    {
+      nb::gil_scoped_release release;
+      std::lock_guard<std::mutex> lock(mutex_);
+      Workspace& ws = *work_[0];
+      double *qs = q.data(), *vs = v.data(), *qn = q1.data(), *vn = v1.data();
+      double *tq = tau.data(), *x = tip.data();
+      Vec qd(n_), vd(n_);
+      while (k < k_end) {
+        const double t = static_cast<double>(k) * p.dt;
+        const double t_end = k == p.ticks - 1 ? p.duration : static_cast<double>(k + 1) * p.dt;
+        const double s = t - t_last;
+        if (!(s >= p.phase_min)) break;  // the reference rejects it: Python raises
+        p.reference(s, qd.data(), vd.data());
+        p.torque(s, qs, vs, qd.data(), vd.data(), tq);
+        const bool log_row = k % p.log_every == 0;
+        if (log_row) {
+          log.t.data()[row] = t;
+          std::copy(qs, qs + n_, log.q.data() + row * n_);
+          std::copy(vs, vs + n_, log.v.data() + row * n_);
+          std::copy(tq, tq + n_, log.tau.data() + row * n_);
+          std::copy(qd.data(), qd.data() + n_, log.qd.data() + row * n_);
+          std::copy(vd.data(), vd.data() + n_, log.vd.data() + row * n_);
+          log.sdf.data()[row] = f;
+          log.phase.data()[row] = s;
+          log.force.data()[row] = 0.0;
+          log.contact.data()[row] = false;
+          log.kind.data()[row] = 0;  // ROW_TICK
+        }
+        const double h = t_end - t;
+        step_row(ws, qs, vs, tq, h, qn, vn);
+        tip_row(ws, qn, vn, x);
+        double f1, fd1;
+        p.gap(x, f1, fd1);
+        double vm = 0.0;  // NaN-sticky max |v1|, as step()
+        for (int i = 0; i < n_; ++i) {
+          const double a = std::abs(vn[i]);
+          if (!(a <= vm) && !std::isnan(vm)) vm = a;
+        }
+        // hermite_lower_bound(f, ḟ, f1, ḟ1, h) <= dip_margin (NaN: no dip), events.py
+        if (!(std::isnan(f) || std::isnan(f1) || std::isnan(fd) || std::isnan(fd1))) {
+          const double slope = std::max(-h * fd, 0.0) + std::max(h * fd1, 0.0);
+          const double bound = std::min(f, f1) - (4.0 / 27.0) * slope;
+          if (bound <= p.dip_margin) break;  // the event path: Python runs this tick
+        }
+        std::copy(qn, qn + n_, qs);
+        std::copy(vn, vn + n_, vs);
+        f = f1, fd = fd1, vmax = vm;
+        if (log_row) ++row;
+        ++k;
+        if (!(vm <= p.max_speed && f1 - f1 == 0.0)) {  // _check_divergence
+          diverged = true;
+          break;
+        }
+      }
+    }
+    return nb::make_tuple(k, row - row0, vmax, f, fd, diverged);
   }
 
   void tip(In q, In v, Out out) {
@@ -397,6 +663,26 @@ class Kernel {
 
 NB_MODULE(_kernel, m) {
   m.doc() = "Free-flight step of eq. (3) (ETDRK4 with damping, else RK4), tip kinematics.";
+  nb::class_<TickPlan>(m, "TickPlan", "Constants of a run of native ticks (run_ticks).")
+      .def(nb::init<int, double, double, long, long, double, double, double, In, In, In, double,
+                    In, In>(),
+           nb::arg("n"), nb::arg("dt"), nb::arg("duration"), nb::arg("ticks"),
+           nb::arg("log_every"), nb::arg("dip_margin"), nb::arg("max_speed"),
+           nb::arg("phase_min"), nb::arg("kv"), nb::arg("kp"), nb::arg("coefficients"),
+           nb::arg("ref_duration"), nb::arg("normal"), nb::arg("point"))
+      .def("set_memory", &TickPlan::set_memory, nb::arg("alpha"), nb::arg("beta"),
+           nb::arg("dt"), nb::arg("horizon"), nb::arg("memory").noconvert(),
+           nb::arg("record").noconvert(), nb::arg("record_phase").noconvert(),
+           nb::arg("recorded").noconvert(), nb::arg("anchor").noconvert(),
+           nb::arg("last").noconvert(),
+           "The repetitive controller's CycleMemory buffers of robot 0 (read and written).");
+  nb::class_<TickLog>(m, "TickLog", "The Recorder's row arrays of robot 0 (written).")
+      .def(nb::init<int, Out, Out, Out, Out, Out, Out, Out, Out, Out, OutBool, OutKind>(),
+           nb::arg("n"), nb::arg("t").noconvert(), nb::arg("q").noconvert(),
+           nb::arg("v").noconvert(), nb::arg("tau").noconvert(), nb::arg("q_d").noconvert(),
+           nb::arg("v_d").noconvert(), nb::arg("sdf").noconvert(),
+           nb::arg("phase").noconvert(), nb::arg("force").noconvert(),
+           nb::arg("in_contact").noconvert(), nb::arg("kind").noconvert());
   nb::class_<Kernel>(m, "Kernel", "Step and tip kinematics of one serialised Pinocchio model.")
       .def(nb::init<nb::bytes, long, In>(), nb::arg("model"), nb::arg("tip_frame"),
            nb::arg("damping"),
@@ -408,6 +694,13 @@ NB_MODULE(_kernel, m) {
            "One step of length h (ETDRK4 if damped, else RK4) of every row (B, n) into q1, "
            "v1 and tip (B, 6); "
            "returns max |v1| (NaN if any v1 is NaN).")
+      .def("run_ticks", &Kernel::run_ticks, nb::arg("plan"), nb::arg("log"), nb::arg("k0"),
+           nb::arg("k_end"), nb::arg("q").noconvert(), nb::arg("v").noconvert(),
+           nb::arg("q1").noconvert(), nb::arg("v1").noconvert(), nb::arg("tip").noconvert(),
+           nb::arg("tau").noconvert(), nb::arg("t_last"), nb::arg("f0"), nb::arg("fd0"),
+           nb::arg("row0"),
+           "Ticks k0 <= k < k_end of one robot under plan (see RobotKernel.run_ticks); "
+           "returns (k, rows, vmax, f, fd, diverged).")
       .def("tip", &Kernel::tip, nb::arg("q").noconvert(), nb::arg("v").noconvert(),
            nb::arg("out").noconvert(), "out = [x, xdot] (B, 6) of the tip frame at (q, v).");
 }

@@ -15,6 +15,10 @@ damping. Without damping the step is plain classical RK4 of
 ``q̈ = ABA(q, q̇, τ)``. The C++ runs with the GIL released, the rows optionally shared by
 OpenMP threads (the results do not depend on the thread count).
 
+:meth:`RobotKernel.run_ticks` runs whole control ticks of one robot in C++ (the shipped PD
+and repetitive controllers, the cubic reference, a plane): the simulation loop's native
+ticks (see :mod:`impactpb.sim.loop`).
+
 Every array is a C-contiguous float64 numpy array; the extension checks the shapes
 (``ValueError`` naming the argument) and never copies: outputs are written in place.
 The extension is built with the package (``pip install .`` or ``make install``).
@@ -29,6 +33,7 @@ import pinocchio  # noqa: F401  (loads libpinocchio before the extension needs i
 
 try:
     import impactpb.sim._kernel as _kernel
+    from impactpb.sim._kernel import TickLog, TickPlan
 except ImportError as err:  # pragma: no cover - depends on the installation
     raise ImportError(
         f"impactpb.sim._kernel, impactpb's compiled step (impactpb/sim/_kernel.cpp), cannot "
@@ -40,7 +45,13 @@ except ImportError as err:  # pragma: no cover - depends on the installation
 if TYPE_CHECKING:  # pragma: no cover
     from impactpb.robot import Robot
 
-__all__ = ["RobotKernel"]
+__all__ = ["RobotKernel", "TickLog", "TickPlan"]
+
+# TickPlan (the extension's): constants of a run of native ticks (RobotKernel.run_ticks),
+# TickPlan(n, dt, duration, ticks, log_every, dip_margin, max_speed, phase_min, kv, kp,
+# coefficients, ref_duration, normal, point), plus set_memory(alpha, beta, dt, horizon,
+# *CycleMemory.robot_buffers) for the repetitive controller. TickLog: the recorder's row
+# buffers of robot 0, TickLog(n, *Recorder.tick_buffers()).
 
 
 def _diagnose(err: TypeError, **arrays: object) -> NoReturn:
@@ -151,3 +162,51 @@ class RobotKernel:
             self._kernel.tip(q, v, out)
         except TypeError as err:
             _diagnose(err, q=q, v=v, out=out)
+
+    def run_ticks(
+        self,
+        plan: TickPlan,
+        log: TickLog,
+        k0: int,
+        k_end: int,
+        state: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+        tip: np.ndarray,
+        tau: np.ndarray,
+        t_last: float,
+        gap: tuple[float, float],
+        row0: int,
+    ) -> tuple[int, int, float, float, float, bool]:
+        """Control ticks ``k0 <= k < k_end`` of one robot, each as the simulation loop runs it.
+
+        For the shipped PD (20) or repetitive controller (32)-(33) with diagonal gains, the
+        cubic reference and a plane (``plan``), one step per tick: the phase
+        ``s = k·dt − t_last``, ``q_d, q̇_d``, the torque (and the repetitive controller's
+        record writes into its :class:`~impactpb.control.repetitive.CycleMemory`), the tick
+        row at ``row0, row0 + 1, …`` when ``k % log_every == 0``, the step, the tip gap and
+        the divergence test. It stops *before* committing a tick whose step may hold an event
+        (the Hermite dip test of :func:`~impactpb.sim.events.hermite_lower_bound`), or whose
+        phase the reference rejects, and *after* a tick that diverged.
+
+        Args:
+            plan: The run's constants (:data:`TickPlan`).
+            log: The recorder's row buffers (:data:`TickLog`), rows reserved.
+            k0: First tick (>= 0).
+            k_end: End tick (exclusive, <= ``plan.ticks``).
+            state: ``(q, v, q1, v1)`` (1, n): the state, updated in place to the state at the
+                returned tick; scratch end state.
+            tip: Scratch (1, 6).
+            tau: (1, n): receives the torque of the latest tick.
+            t_last: Time of the latest impact [s].
+            gap: ``(f, ḟ)`` at the state [m, m/s].
+            row0: Recorder row of the first logged tick.
+
+        Returns:
+            ``(k, rows, vmax, f, ḟ, diverged)``: the first tick not run (Python runs it
+            next), the rows written, max |q̇| of the latest committed step (NaN if none),
+            the gap at the state, and whether the latest committed tick diverged.
+        """
+        q, v, q1, v1 = state
+        k, rows, vmax, f, fd, diverged = self._kernel.run_ticks(
+            plan, log, k0, k_end, q, v, q1, v1, tip, tau, t_last, gap[0], gap[1], row0
+        )
+        return int(k), int(rows), float(vmax), float(f), float(fd), bool(diverged)

@@ -13,6 +13,16 @@
   controller is told the cycle ended (``end_cycle``) and the phase restarts;
 * sustained contact with release (see :mod:`~.hybrid` and :mod:`~.contact`).
 
+Native ticks (``settings.native_ticks``, on by default): for one robot with one step per
+tick, the shipped :class:`~impactpb.control.PassivityPD` or
+:class:`~impactpb.control.RepetitiveController` with diagonal gains, a
+:class:`~impactpb.reference.CubicImpactReference` and a :class:`~impactpb.surfaces.Plane`,
+the loop hands each run of ticks in free flight (armed, not in contact) up to the next
+progress report to one :meth:`~impactpb.sim.kernel.RobotKernel.run_ticks` call, which does
+per tick what :meth:`_Run._tick` does, with the same float operations, and stops before a
+tick whose step may hold an event; that tick runs here. The first tick always runs here
+(the output shape checks). Other runs take the Python tick throughout.
+
 A single run is a batch of one through the same loop; its trajectory is squeezed to the
 single layout (which also holds event rows) when it is built. The reference's and the
 controller's output shapes are checked on the first tick.
@@ -39,12 +49,19 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from impactpb.control import Controller, ZeroTorque
-from impactpb.errors import ConfigError, ImpactPBError, PenetrationError, SimulationError
-from impactpb.reference import Reference
+from impactpb.control import Controller, PassivityPD, RepetitiveController, ZeroTorque
+from impactpb.errors import (
+    ConfigError,
+    ImpactPBError,
+    PenetrationError,
+    SimulationError,
+    SimulationInterrupted,
+    Terminated,
+)
+from impactpb.reference import PHASE_TOL, CubicImpactReference, Reference
 from impactpb.sim.events import hermite_lower_bound
 from impactpb.sim.hybrid import ContactStart, Drift, Event, HybridStepper, Impact, Release
-from impactpb.sim.kernel import RobotKernel
+from impactpb.sim.kernel import RobotKernel, TickLog, TickPlan
 from impactpb.sim.kinematics import TipGap
 from impactpb.sim.plant import Plant
 from impactpb.sim.recorder import Recorder
@@ -56,6 +73,7 @@ from impactpb.sim.trajectory import (
     ROW_RELEASE,
     Trajectory,
 )
+from impactpb.surfaces import Plane
 from impactpb.threads import resolve_threads
 
 __all__ = ["MAX_LOG_BYTES", "PENETRATION_TOL", "ProgressCallback", "simulate"]
@@ -67,6 +85,9 @@ ProgressCallback = Callable[[float, int], None]
 PENETRATION_TOL = 1e-9
 #: Largest trajectory log a run may allocate [bytes]; beyond it ``sim.log_every`` must grow.
 MAX_LOG_BYTES = 4e9
+#: Most control ticks of one native-ticks kernel call (about 30 ms of a 2-link arm): the
+#: GIL-free call delays signal handlers (Ctrl-C) at most that long.
+NATIVE_TICKS_MAX = 10_000
 #: ``Trajectory.meta["backend"]``: what integrated the free flight.
 BACKEND = "impactpb.sim._kernel (RK4, exact damping half-flows)"
 
@@ -104,9 +125,17 @@ def simulate(
             moving into it.
         SimulationError: A robot diverged or an impact failed; ``.trajectory`` holds the
             trajectory up to the failure (all robots for a batch).
+        SimulationInterrupted: KeyboardInterrupt (or :class:`~impactpb.errors.Terminated`)
+            during the run; ``.trajectory`` holds the rows logged so far.
     """
     _check_arguments(plant, controller, reference, initial, settings)
-    return _Run(plant, controller, reference, initial, settings, progress).execute()
+    run = _Run(plant, controller, reference, initial, settings, progress)
+    try:
+        return run.execute()
+    except KeyboardInterrupt as err:  # Ctrl-C, or SIGTERM raised as Terminated
+        name = err.signal_name if isinstance(err, Terminated) else "SIGINT"
+        t = run.recorder.last_time
+        raise SimulationInterrupted(t, run._build(t), name) from err
 
 
 def _check_arguments(
@@ -214,6 +243,10 @@ class _Run:
         self.steps = 0
         self.event_steps = 0
         self.checked = False  # output shapes of the reference and the controller
+        self.next_progress = 0.0  # simulated time of the next progress report [s]
+        self.progress_tick = -1  # the tick of the latest report
+        self._tick_log: TickLog | None = None  # the recorder's rows, for the native ticks
+        self._tick_log_generation = -1
         self.wall = time.perf_counter()
         self.f, self.fd = self.gap(*self.state[0])
         self._check_initial()
@@ -241,24 +274,16 @@ class _Run:
     def execute(self) -> Trajectory:
         st = self.settings
         self.controller.reset(self.B)
-        ticks, substeps = st.n_ticks, st.substeps
-        next_progress = 0.0
-        for k in range(ticks):
-            t = k * st.dt
-            t_end = st.duration if k == ticks - 1 else (k + 1) * st.dt
-            phase, q_d, v_d = self._control(t)
-            if k % st.log_every == 0:
-                self._log_tick(t, phase, q_d, v_d)
-            if k == 0:
-                self._check_divergence(0.0)  # an initial state beyond max_speed fails at once
-            if self.progress is not None and t >= next_progress:
-                self.progress(t, self.recorder.total_impacts)
-                next_progress += st.progress_interval
-            h = (t_end - t) / substeps
-            for j in range(substeps):
-                self._substep(t + j * h, h)
-            self.steps += substeps
-            self._check_divergence(t_end)
+        ticks = st.n_ticks
+        plan = self._native_plan()
+        k = 0
+        while k < ticks:
+            if plan is not None and k > 0 and self._native_ready():
+                k, done = self._native_ticks(plan, k, ticks)
+                if done:
+                    continue
+            self._tick(k, ticks)  # the first tick, a tick with events, other runs
+            k += 1
         phase, q_d, v_d = self._control(st.duration)
         self._log_tick(st.duration, phase, q_d, v_d)
         if self.progress is not None:
@@ -270,6 +295,106 @@ class _Run:
             more = f" ({failed.size} of {self.B} robots failed)" if failed.size > 1 else ""
             raise SimulationError(float(self.fail_time[i]), self.fail_cause[i] + more, i, traj)
         return traj
+
+    def _tick(self, k: int, ticks: int) -> None:
+        """Control tick ``k`` of ``ticks`` in Python: control, log, progress, steps, checks."""
+        st = self.settings
+        substeps = st.substeps
+        t = k * st.dt
+        t_end = st.duration if k == ticks - 1 else (k + 1) * st.dt
+        phase, q_d, v_d = self._control(t)
+        if k % st.log_every == 0:
+            self._log_tick(t, phase, q_d, v_d)
+        if k == 0:
+            self._check_divergence(0.0)  # an initial state beyond max_speed fails at once
+        self._report_progress(k, t)
+        h = (t_end - t) / substeps
+        for j in range(substeps):
+            self._substep(t + j * h, h)
+        self.steps += substeps
+        self._check_divergence(t_end)
+
+    def _report_progress(self, k: int, t: float) -> None:
+        """The progress callback at tick ``k`` (time ``t``) when due, at most once a tick."""
+        if self.progress is not None and k != self.progress_tick and t >= self.next_progress:
+            self.progress(t, self.recorder.total_impacts)
+            self.next_progress += self.settings.progress_interval
+            self.progress_tick = k
+
+    # ------------------------------------------------------------------------ native ticks
+
+    def _native_plan(self) -> TickPlan | None:
+        """The kernel's plan when the compiled ticks can run this run, else None.
+
+        Eligible: ``SimSettings.native_ticks``, one robot, one step per tick, exactly the shipped
+        PassivityPD or RepetitiveController with diagonal gains, a CubicImpactReference and
+        a Plane (what :meth:`RobotKernel.run_ticks` reproduces operation for operation).
+        """
+        st, ctrl, ref, surface = self.settings, self.controller, self.reference, self.plant.surface
+        if not (st.native_ticks and self.B == 1 and st.substeps == 1):
+            return None
+        if type(ref) is not CubicImpactReference or type(surface) is not Plane:
+            return None
+        if type(ctrl) is not PassivityPD and type(ctrl) is not RepetitiveController:
+            return None
+        kv, kp = ctrl.kv.diagonal, ctrl.kp.diagonal
+        if kv is None or kp is None:
+            return None
+        plan = TickPlan(
+            self.n, st.dt, st.duration, st.n_ticks, st.log_every, st.dip_margin,
+            st.max_speed, -PHASE_TOL, np.ascontiguousarray(kv, dtype=np.float64),
+            np.ascontiguousarray(kp, dtype=np.float64),
+            np.ascontiguousarray(ref.coefficients, dtype=np.float64), ref.duration,
+            np.ascontiguousarray(surface.normal_vector), np.ascontiguousarray(surface.point),
+        )
+        if isinstance(ctrl, RepetitiveController):
+            mem = ctrl.cycle_memory
+            plan.set_memory(ctrl.alpha, ctrl.beta, mem.dt, mem.horizon, *mem.robot_buffers)
+        return plan
+
+    def _native_ready(self) -> bool:
+        """The robot is alive, armed and in free flight (no event path needed up front)."""
+        st = self.stepper
+        return not self.failed and bool(st.armed[0]) and not bool(st.in_contact[0])
+
+    def _native_ticks(self, plan: TickPlan, k: int, ticks: int) -> tuple[int, bool]:
+        """Compiled ticks from ``k`` to the next progress report; returns ``(k, done)``.
+
+        At most ``NATIVE_TICKS_MAX`` ticks a call. ``done`` is False when tick ``k`` (the
+        returned one) must run in Python: its step may hold an event, or its phase is
+        rejected by the reference.
+        """
+        st, rec = self.settings, self.recorder
+        dt = st.dt
+        self._report_progress(k, k * dt)
+        limit = min(ticks, k + NATIVE_TICKS_MAX)  # Python sees signals between calls
+        k_end = limit
+        if self.progress is not None:  # the first tick after k with a report due
+            due = self.next_progress
+            k_end = min(limit, max(k + 1, math.ceil(due / dt)))
+            while k_end > k + 1 and (k_end - 1) * dt >= due:
+                k_end -= 1
+            while k_end < limit and k_end * dt < due:
+                k_end += 1
+        rec.reserve((k_end - k) // st.log_every + 1)
+        if self._tick_log is None or self._tick_log_generation != rec.generation:
+            self._tick_log = TickLog(self.n, *rec.tick_buffers())
+            self._tick_log_generation = rec.generation
+        (q, v), (q1, v1) = self.state
+        self.force[:] = 0.0
+        k_new, rows, vmax, f, fd, diverged = self.kernel.run_ticks(
+            plan, self._tick_log, k, k_end, (q, v, q1, v1), self.tip, self.tau,
+            float(self.t_last[0]), (float(self.f[0]), float(self.fd[0])), rec.rows,
+        )
+        rec.advance(rows)
+        if k_new > k:
+            self.steps += k_new - k
+            self.vmax = vmax
+            self.f[0], self.fd[0] = f, fd
+        if diverged:
+            self._check_divergence(st.duration if k_new == ticks else k_new * dt)
+            return k_new, True
+        return k_new, k_new == k_end
 
     def _control(self, t: float) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Controller at tick ``t``: phases (B,), desired motion (B, n), held torque."""

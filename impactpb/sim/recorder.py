@@ -51,6 +51,7 @@ class Recorder:
         self._contact = np.empty((cap, batch_size), dtype=bool)
         self._t = np.empty(cap)
         self._kind = np.empty(cap, dtype=np.int8)
+        self._generation = 0
 
     def row(
         self,
@@ -98,6 +99,42 @@ class Recorder:
         self._kind[k] = kind
         self.rows = k + 1
 
+    def reserve(self, count: int) -> None:
+        """Make room for ``count`` more rows (the buffers of :meth:`tick_buffers` may move)."""
+        while self.rows + count > self._t.shape[0]:
+            self._grow()
+
+    @property
+    def generation(self) -> int:
+        """How often the row buffers were reallocated (cached views are stale when it moves)."""
+        return self._generation
+
+    def tick_buffers(self) -> tuple[NDArray[Any], ...]:
+        """Live row buffers of robot 0, for rows written in place (the native ticks).
+
+        Returns:
+            ``(t, q, v, tau, q_d, v_d, sdf, phase, force, in_contact, kind)``: views of the
+            row arrays, ``(N,)`` or ``(N, n)``; valid until :attr:`generation` changes.
+            Rows written there count once :meth:`advance` is called.
+        """
+        vec, sca = self._vec, self._sca
+        return (
+            self._t,
+            *(vec[name][:, 0] for name in self._VECTORS),
+            *(sca[name][:, 0] for name in ("sdf", "phase", "force")),
+            self._contact[:, 0],
+            self._kind,
+        )
+
+    def advance(self, count: int) -> None:
+        """Count ``count`` rows written through :meth:`tick_buffers` after the last row."""
+        self.rows += count
+
+    @property
+    def last_time(self) -> float:
+        """Time [s] of the latest row (0 before the first)."""
+        return float(self._t[self.rows - 1]) if self.rows else 0.0
+
     def _grow(self) -> None:
         """Double the row capacity (amortised O(1) appends)."""
 
@@ -111,6 +148,7 @@ class Recorder:
         self._contact = grown(self._contact)
         self._t = grown(self._t)
         self._kind = grown(self._kind)
+        self._generation += 1
 
     # ------------------------------------------------------------------------------ events
 

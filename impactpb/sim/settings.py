@@ -7,7 +7,7 @@ naming the config field (``sim.duration``, ``initial.q``, ...).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
@@ -71,6 +71,14 @@ class SimSettings:
             > 0 and < ``dip_margin``.
         progress_interval: Simulated time [s] between two calls of the progress callback,
             > 0.
+        native_ticks: Let the compiled kernel run the event-free control ticks of an
+            eligible run (one robot, ``substeps == 1``, the shipped
+            :class:`~impactpb.control.PassivityPD` or
+            :class:`~impactpb.control.RepetitiveController` with diagonal gains, a
+            :class:`~impactpb.reference.CubicImpactReference`, a
+            :class:`~impactpb.surfaces.Plane`); False runs every tick in Python. The
+            results agree to round-off (the same float operations), so it is not part of
+            :meth:`as_dict`.
     """
 
     duration: float
@@ -85,6 +93,7 @@ class SimSettings:
     dip_margin: float = 1e-10
     arm_height: float = 1e-12
     progress_interval: float = 0.1
+    native_ticks: bool = True
 
     def __post_init__(self) -> None:
         def put(name: str, value: object) -> None:
@@ -121,6 +130,11 @@ class SimSettings:
             "progress_interval",
             _number(self.progress_interval, "sim.progress_interval", positive=True, unit=" [s]"),
         )
+        if not isinstance(self.native_ticks, (bool, np.bool_)):
+            raise ConfigError(
+                "sim.native_ticks", f"expected true or false, got {self.native_ticks!r}"
+            )
+        put("native_ticks", bool(self.native_ticks))
         if self.duration * self.control_rate > 1e9:
             raise ConfigError(
                 "sim.duration",
@@ -144,21 +158,8 @@ class SimSettings:
         return max(1, math.ceil(self.duration * self.control_rate - 1e-9))
 
     def as_dict(self) -> dict[str, Any]:
-        """The settings as plain values (for ``meta`` and configs)."""
-        return {
-            "duration": self.duration,
-            "control_rate": self.control_rate,
-            "substeps": self.substeps,
-            "threads": self.threads,
-            "contact_speed": self.contact_speed,
-            "max_speed": self.max_speed,
-            "event_tol": self.event_tol,
-            "log_every": self.log_every,
-            "chatter_limit": self.chatter_limit,
-            "dip_margin": self.dip_margin,
-            "arm_height": self.arm_height,
-            "progress_interval": self.progress_interval,
-        }
+        """The settings as plain values (for ``meta`` and configs; not ``native_ticks``)."""
+        return {f.name: getattr(self, f.name) for f in fields(self) if f.name != "native_ticks"}
 
 
 def _state(value: ArrayLike, field: str, unit: str) -> FloatArray:

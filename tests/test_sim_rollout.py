@@ -1,0 +1,149 @@
+"""Native ticks (``SimSettings.native_ticks``): the compiled tick loop of the shipped PD and
+repetitive controllers with the cubic reference on a plane reproduces the Python loop."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import numpy as np
+import pytest
+
+import impactpb as ipb
+from impactpb.config import BuiltExperiment
+from impactpb.control import PassivityPD
+from impactpb.errors import ConfigError, SimulationError
+from impactpb.sim import InitialState, Plant, SimSettings, Trajectory, simulate
+from impactpb.sim.kernel import RobotKernel
+from impactpb.surfaces import Plane, Sphere
+
+TOL = 1e-12
+FIELDS = ("t", "kind", "q", "v", "tau", "q_d", "v_d", "sdf", "phase", "force", "in_contact",
+          "impact_t", "impact_v_post", "cycle_times")
+
+
+def _built(name: str, duration: float = 5.0) -> BuiltExperiment:
+    return ipb.load_experiment(name, overrides=[f"sim.duration={duration}"]).build()
+
+
+def _run(
+    b: BuiltExperiment, native: bool, **changes: Any
+) -> tuple[Trajectory, Any, list[tuple[float, int]]]:
+    """The run of ``b`` with the native ticks on or off; fresh controller state each time."""
+    controller = changes.pop("controller", None) or b.controller
+    plant = changes.pop("plant", None) or b.plant
+    settings = dataclasses.replace(b.settings, native_ticks=native, **changes)
+    seen: list[tuple[float, int]] = []
+    traj = simulate(
+        plant, controller, b.reference, b.initial, settings,
+        progress=lambda t, k: seen.append((t, k)),
+    )
+    return traj, controller, seen
+
+
+def _assert_agree(a: Trajectory, b: Trajectory) -> None:
+    for name in FIELDS:
+        x, y = np.asarray(getattr(a, name)), np.asarray(getattr(b, name))
+        assert x.shape == y.shape, name
+        np.testing.assert_allclose(x.astype(float), y.astype(float), rtol=0, atol=TOL,
+                                   err_msg=name)
+
+
+@pytest.fixture
+def kernel_calls(monkeypatch: pytest.MonkeyPatch) -> list[tuple[int, int]]:
+    """Spy on RobotKernel.run_ticks: the (k0, k_end) of every call."""
+    calls: list[tuple[int, int]] = []
+    original = RobotKernel.run_ticks
+
+    def spy(self: RobotKernel, plan: Any, log: Any, k0: int, k_end: int, *args: Any) -> Any:
+        calls.append((k0, k_end))
+        return original(self, plan, log, k0, k_end, *args)
+
+    monkeypatch.setattr(RobotKernel, "run_ticks", spy)
+    return calls
+
+
+@pytest.mark.parametrize("name", ["paper_2link_pd", "paper_2link"])
+def test_native_ticks_reproduce_the_python_loop(
+    name: str, kernel_calls: list[tuple[int, int]]
+) -> None:
+    b = _built(name)
+    fast, controller, seen_fast = _run(b, True)
+    memory = np.array(getattr(controller, "memory", np.zeros(1)))
+    history = [np.array(h) for h in getattr(controller, "cycle_history", ())]
+    assert kernel_calls and sum(e - k for k, e in kernel_calls) > 4000
+    kernel_calls.clear()
+    slow, controller, seen_slow = _run(b, False)
+    assert not kernel_calls
+    assert int(fast.impact_count) == int(slow.impact_count) >= 3
+    _assert_agree(fast, slow)
+    assert seen_fast == seen_slow
+    assert fast.meta["steps"] == slow.meta["steps"]
+    assert fast.meta["event_steps"] == slow.meta["event_steps"]
+    if hasattr(controller, "memory"):
+        assert np.abs(memory).max() > 0.0
+        np.testing.assert_allclose(memory, controller.memory, rtol=0, atol=TOL)
+        for h_fast, h_slow in zip(history, controller.cycle_history, strict=True):
+            np.testing.assert_allclose(h_fast, h_slow, rtol=0, atol=TOL)
+
+
+def test_native_ticks_with_log_every_and_a_batch_of_one() -> None:
+    b = _built("paper_2link", 3.0)
+    _assert_agree(_run(b, True, log_every=3)[0], _run(b, False, log_every=3)[0])
+    batch = dataclasses.replace(
+        b, initial=InitialState(b.initial.q, b.initial.v)  # (1, n): batch layout
+    )
+    assert batch.initial.batched
+    fast, slow = _run(batch, True)[0], _run(batch, False)[0]
+    for name in ("q", "v", "tau", "impact_t"):
+        np.testing.assert_allclose(getattr(fast, name), getattr(slow, name), rtol=0, atol=TOL)
+
+
+def test_ineligible_runs_use_the_python_loop(kernel_calls: list[tuple[int, int]]) -> None:
+    b = _built("paper_2link_pd", 3.0)
+    # a sphere of radius 10 m touching the paper's wall at the impact point
+    ball = Sphere((-10.2, -0.3, 0.0), 10.0)
+    plant = Plant(b.plant.robot, ball, b.plant.restitution)
+    traj, _, _ = _run(b, True, plant=plant)
+    assert int(traj.impact_count) >= 2 and not kernel_calls
+    kv = np.array([[5.0, 0.1], [0.1, 2.0]])
+    matrix = PassivityPD(kv, np.diag([25.0, 4.0]))
+    traj, _, _ = _run(b, True, controller=matrix)
+    assert int(traj.impact_count) >= 2 and not kernel_calls
+    traj, _, _ = _run(b, True, substeps=2)
+    assert int(traj.impact_count) >= 2 and not kernel_calls
+
+
+def test_divergence_inside_native_ticks_is_reported_at_its_tick(
+    kernel_calls: list[tuple[int, int]],
+) -> None:
+    b = _built("paper_2link_pd", 2.0)
+    far = Plant(b.plant.robot, Plane((-5.0, 0.0, 0.0), (1.0, 0.0, 0.0)), b.plant.restitution)
+    wild = PassivityPD([30.0, 30.0], [25.0, 4.0])  # |q̇| passes 100 rad/s at t ≈ 1.18 s
+    errors = []
+    for native in (True, False):
+        with pytest.raises(SimulationError, match="max_speed") as info:
+            _run(b, native, plant=far, controller=wild, max_speed=100.0)
+        errors.append(info.value)
+    fast, slow = errors
+    assert fast.time == slow.time and 0.5 < fast.time < 2.0
+    k0, k_end = kernel_calls[-1]  # the tick that diverged ran in the kernel
+    assert k0 < round(fast.time * 1000) <= k_end
+    assert fast.cause == slow.cause
+    ft, st = fast.trajectory, slow.trajectory
+    assert ft.t[-1] <= fast.time and ft.t.size > 10
+    _assert_agree(ft, st)
+
+
+def test_native_ticks_setting_is_validated() -> None:
+    with pytest.raises(ConfigError, match="native_ticks"):
+        SimSettings(duration=1.0, native_ticks="yes")  # type: ignore[arg-type]
+    assert "native_ticks" not in SimSettings(duration=1.0).as_dict()
+
+
+@pytest.mark.parametrize("interval", [0.0004, 0.0123, 1.0])
+def test_native_ticks_report_progress_as_the_python_loop(interval: float) -> None:
+    b = _built("paper_2link", 2.5)
+    fast = _run(b, True, progress_interval=interval)[2]
+    slow = _run(b, False, progress_interval=interval)[2]
+    assert fast == slow and len(fast) > 2
