@@ -25,9 +25,10 @@ conditions and reports the constants ``c_wmax`` (13) and ``c_v`` (14), computed 
 
 from __future__ import annotations
 
+import functools
 import math
-from collections.abc import Mapping
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
@@ -300,11 +301,11 @@ class DesignedReference:
         max_distance_inside: Largest ``f`` on the check grid of ``(Td, Td + Ts]`` [m] (< 0).
         max_travel: Largest distance of the tip from the surface during ``(0, Td)`` [m].
         max_travel_phase: Phase of ``max_travel`` [s].
-        c_wmax: Estimate of ``c_wmax`` of eq. (13), Euclidean norm (see
-            :func:`impactpb.reference_conditions.distance_condition_constant`).
-        c_wmax_phase: Phase ``t`` where it is attained [s] (``Td`` for the limit t → Td).
         c_v: ``c_v`` of eq. (14), Euclidean norm.
         c_v_phase: Phase where it is attained [s].
+        c_wmax_estimate: Computes ``c_wmax`` of eq. (13) (see
+            :func:`impactpb.reference_conditions.distance_condition_constant`); read it
+            through :attr:`c_wmax` and :attr:`c_wmax_phase`, computed on first use.
     """
 
     reference: CubicImpactReference
@@ -323,10 +324,25 @@ class DesignedReference:
     max_distance_inside: float
     max_travel: float
     max_travel_phase: float
-    c_wmax: float
-    c_wmax_phase: float
     c_v: float
     c_v_phase: float
+    #: computes the (13) estimate on first use (a search over the reference: build stays
+    #: cheap for runs that never ask for it)
+    c_wmax_estimate: Callable[[], Any] = field(repr=False, compare=False)
+
+    @functools.cached_property
+    def _c_wmax(self) -> Any:
+        return self.c_wmax_estimate()
+
+    @property
+    def c_wmax(self) -> float:
+        """Estimate of ``c_wmax`` of eq. (13), Euclidean norm (computed on first use)."""
+        return float(self._c_wmax.value)
+
+    @property
+    def c_wmax_phase(self) -> float:
+        """Phase ``t`` where ``c_wmax`` is attained [s] (``Td`` for the limit t → Td)."""
+        return float(self._c_wmax.phase)
 
     @property
     def c_wmax_squared(self) -> float:
@@ -531,8 +547,9 @@ def design_cubic_reference(
 
     profile: DistanceProfile = check_distance_profile(robot, surface, reference, samples)
     c_v = velocity_condition_constant(reference)
-    c_w = distance_condition_constant(
-        robot, surface, reference, times=cwmax_times, samples=cwmax_samples, seed=seed
+    c_w = functools.partial(
+        distance_condition_constant, robot, surface, reference, times=cwmax_times,
+        samples=cwmax_samples, seed=seed,
     )
     exit_speed = float(normal @ (jac @ v_post))
     return DesignedReference(
@@ -552,8 +569,7 @@ def design_cubic_reference(
         max_distance_inside=profile.max_inside,
         max_travel=profile.max_travel,
         max_travel_phase=profile.max_travel_phase,
-        c_wmax=c_w.value,
-        c_wmax_phase=c_w.phase,
         c_v=c_v.value,
         c_v_phase=c_v.phase,
+        c_wmax_estimate=c_w,
     )
