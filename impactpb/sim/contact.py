@@ -111,6 +111,10 @@ class ContactDynamics:
     ) -> float:
         """One classical RK4 step of length ``h`` [s] of the constrained dynamics.
 
+        With joint damping the step is cut into substeps of ``h·λ_max <= DAMPING_STEP``
+        (explicit RK4 on a stiff damping diverges; the free flight's exponential scheme is
+        in the kernel, contact is rare enough to pay the substeps).
+
         Args:
             q: Start positions (n,) [rad] (not modified).
             v: Start velocities (n,) [rad/s] (not modified).
@@ -121,10 +125,6 @@ class ContactDynamics:
 
         Returns:
             The contact force λ [N] at the start of the step.
-
-        With joint damping the step is cut into substeps of ``h·λ_max <= DAMPING_STEP``
-        (explicit RK4 on a stiff damping diverges; the free flight's exponential scheme is
-        in the kernel, contact is rare enough to pay the substeps).
         """
         parts = self._substeps(q, h)
         if parts == 1:
