@@ -139,6 +139,10 @@ class SimulationError(ImpactPBError):
         super().__init__(f"simulation failed at t = {time:.6f} s{who}: {cause}")
 
 
+class SimulationDiverged(SimulationError):
+    """The state became NaN/inf or a joint speed exceeded ``sim.max_speed``."""
+
+
 class SimulationInterrupted(SimulationError):
     """The run was interrupted (SIGINT / SIGTERM); the trajectory up to there is kept.
 

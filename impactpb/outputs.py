@@ -58,7 +58,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from impactpb.errors import InputError, RunDirInconsistentError, SimulationInterrupted
+from impactpb.errors import (
+    InputError,
+    RunDirInconsistentError,
+    SimulationDiverged,
+    SimulationInterrupted,
+)
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
     from impactpb.config import Experiment
@@ -292,7 +297,7 @@ def run_status(failure: SimulationError | None) -> str:
         return "ok"
     if isinstance(failure, SimulationInterrupted):
         return "interrupted"
-    if failure.cause.startswith(("divergence", "the state became NaN")):
+    if isinstance(failure, SimulationDiverged):
         return "diverged"
     return "failed"
 

@@ -54,6 +54,7 @@ from impactpb.errors import (
     ConfigError,
     ImpactPBError,
     PenetrationError,
+    SimulationDiverged,
     SimulationError,
     SimulationInterrupted,
     Terminated,
@@ -238,6 +239,7 @@ class _Run:
         self.failed = 0  # number of failed robots
         self.fail_time = np.full(batch, np.nan)
         self.fail_cause = [""] * batch
+        self.fail_diverged = np.zeros(batch, dtype=bool)
         self.nan = np.full((batch, n), np.nan)
         self.vmax = float(np.max(np.abs(initial.v)))  # largest |q̇| of the state [rad/s]
         self.steps = 0
@@ -245,8 +247,6 @@ class _Run:
         self.checked = False  # output shapes of the reference and the controller
         self.next_progress = 0.0  # simulated time of the next progress report [s]
         self.progress_tick = -1  # the tick of the latest report
-        self._tick_log: TickLog | None = None  # the recorder's rows, for the native ticks
-        self._tick_log_generation = -1
         self.wall = time.perf_counter()
         self.f, self.fd = self.gap(*self.state[0])
         self._check_initial()
@@ -293,7 +293,8 @@ class _Run:
         if failed.size:
             i = int(failed[np.argmin(self.fail_time[failed])])
             more = f" ({failed.size} of {self.B} robots failed)" if failed.size > 1 else ""
-            raise SimulationError(float(self.fail_time[i]), self.fail_cause[i] + more, i, traj)
+            error = SimulationDiverged if self.fail_diverged[i] else SimulationError
+            raise error(float(self.fail_time[i]), self.fail_cause[i] + more, i, traj)
         return traj
 
     def _tick(self, k: int, ticks: int) -> None:
@@ -377,13 +378,11 @@ class _Run:
             while k_end < limit and k_end * dt < due:
                 k_end += 1
         rec.reserve((k_end - k) // st.log_every + 1)
-        if self._tick_log is None or self._tick_log_generation != rec.generation:
-            self._tick_log = TickLog(self.n, *rec.tick_buffers())
-            self._tick_log_generation = rec.generation
+        log = TickLog(self.n, *rec.tick_buffers())  # after reserve: the buffers stay put
         (q, v), (q1, v1) = self.state
         self.force[:] = 0.0
         k_new, rows, vmax, f, fd, diverged = self.kernel.run_ticks(
-            plan, self._tick_log, k, k_end, (q, v, q1, v1), self.tip, self.tau,
+            plan, log, k, k_end, (q, v, q1, v1), self.tip, self.tau,
             float(self.t_last[0]), (float(self.f[0]), float(self.fd[0])), rec.rows,
         )
         rec.advance(rows)
@@ -485,20 +484,22 @@ class _Run:
                     f"divergence: joint {j} speed |q̇| = {abs(float(v[i, j])):.6g} rad/s "
                     f"exceeds sim.max_speed = {limit:g} rad/s"
                 )
-            self._fail(int(i), t, cause)
+            self._fail(int(i), t, cause, diverged=True)
 
-    def _fail(self, i: int, t: float, cause: str) -> None:
+    def _fail(self, i: int, t: float, cause: str, diverged: bool = False) -> None:
         self.alive[i] = False
         self.failed += 1
         self.fail_time[i] = t
         self.fail_cause[i] = cause
+        self.fail_diverged[i] = diverged
         for q, v in self.state:
             q[i] = np.nan
             v[i] = np.nan
         self.f[i] = np.nan
         self.fd[i] = np.nan
         if not self.batched:
-            raise SimulationError(t, cause, None, self._build(t))
+            error = SimulationDiverged if diverged else SimulationError
+            raise error(t, cause, None, self._build(t))
 
     # ------------------------------------------------------------------------ the log
 

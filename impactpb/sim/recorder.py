@@ -51,7 +51,6 @@ class Recorder:
         self._contact = np.empty((cap, batch_size), dtype=bool)
         self._t = np.empty(cap)
         self._kind = np.empty(cap, dtype=np.int8)
-        self._generation = 0
 
     def row(
         self,
@@ -104,24 +103,20 @@ class Recorder:
         while self.rows + count > self._t.shape[0]:
             self._grow()
 
-    @property
-    def generation(self) -> int:
-        """How often the row buffers were reallocated (cached views are stale when it moves)."""
-        return self._generation
-
     def tick_buffers(self) -> tuple[NDArray[Any], ...]:
         """Live row buffers of robot 0, for rows written in place (the native ticks).
 
         Returns:
             ``(t, q, v, tau, q_d, v_d, sdf, phase, force, in_contact, kind)``: views of the
-            row arrays, ``(N,)`` or ``(N, n)``; valid until :attr:`generation` changes.
+            row arrays, ``(N,)`` or ``(N, n)``; valid until the next :meth:`reserve` or
+            :meth:`row` grows them.
             Rows written there count once :meth:`advance` is called.
         """
         vec, sca = self._vec, self._sca
         return (
             self._t,
             *(vec[name][:, 0] for name in self._VECTORS),
-            *(sca[name][:, 0] for name in ("sdf", "phase", "force")),
+            *(sca[name][:, 0] for name in self._SCALARS),
             self._contact[:, 0],
             self._kind,
         )
@@ -148,7 +143,6 @@ class Recorder:
         self._contact = grown(self._contact)
         self._t = grown(self._t)
         self._kind = grown(self._kind)
-        self._generation += 1
 
     # ------------------------------------------------------------------------------ events
 
