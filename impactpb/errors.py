@@ -122,6 +122,7 @@ class SimulationError(ImpactPBError):
         cause: Short description of the cause.
         robot: Index of the robot in the batch, or None.
         trajectory: The trajectory up to the failure, when available.
+        diverged: The state became NaN/inf or a joint speed exceeded ``sim.max_speed``.
     """
 
     def __init__(
@@ -130,17 +131,15 @@ class SimulationError(ImpactPBError):
         cause: str,
         robot: int | None = None,
         trajectory: object | None = None,
+        diverged: bool = False,
     ) -> None:
         self.time = time
         self.cause = cause
         self.robot = robot
         self.trajectory = trajectory
+        self.diverged = diverged
         who = "" if robot is None else f" (robot {robot})"
         super().__init__(f"simulation failed at t = {time:.6f} s{who}: {cause}")
-
-
-class SimulationDiverged(SimulationError):
-    """The state became NaN/inf or a joint speed exceeded ``sim.max_speed``."""
 
 
 class SimulationInterrupted(SimulationError):

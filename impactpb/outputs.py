@@ -61,7 +61,6 @@ import numpy as np
 from impactpb.errors import (
     InputError,
     RunDirInconsistentError,
-    SimulationDiverged,
     SimulationInterrupted,
 )
 
@@ -297,7 +296,7 @@ def run_status(failure: SimulationError | None) -> str:
         return "ok"
     if isinstance(failure, SimulationInterrupted):
         return "interrupted"
-    if isinstance(failure, SimulationDiverged):
+    if failure.diverged:
         return "diverged"
     return "failed"
 

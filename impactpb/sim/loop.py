@@ -54,7 +54,6 @@ from impactpb.errors import (
     ConfigError,
     ImpactPBError,
     PenetrationError,
-    SimulationDiverged,
     SimulationError,
     SimulationInterrupted,
     Terminated,
@@ -293,8 +292,8 @@ class _Run:
         if failed.size:
             i = int(failed[np.argmin(self.fail_time[failed])])
             more = f" ({failed.size} of {self.B} robots failed)" if failed.size > 1 else ""
-            error = SimulationDiverged if self.fail_diverged[i] else SimulationError
-            raise error(float(self.fail_time[i]), self.fail_cause[i] + more, i, traj)
+            raise SimulationError(float(self.fail_time[i]), self.fail_cause[i] + more, i, traj,
+                                  diverged=bool(self.fail_diverged[i]))
         return traj
 
     def _tick(self, k: int, ticks: int) -> None:
@@ -498,8 +497,7 @@ class _Run:
         self.f[i] = np.nan
         self.fd[i] = np.nan
         if not self.batched:
-            error = SimulationDiverged if diverged else SimulationError
-            raise error(t, cause, None, self._build(t))
+            raise SimulationError(t, cause, None, self._build(t), diverged=diverged)
 
     # ------------------------------------------------------------------------ the log
 
