@@ -12,21 +12,24 @@ it, and start-up does no work.
 from __future__ import annotations
 
 import importlib
+import warnings
 from typing import TYPE_CHECKING, Any
 
 from impactpb.errors import (
+    DEPRECATED_NAMES,
     ConfigError,
     ImpactError,
     ImpactPBError,
     InputError,
     KinematicsError,
     PenetrationError,
-    ReferenceError,
+    ReferenceDesignError,
     SimulationError,
     SimulationInterrupted,
     SurfaceError,
     UnknownShippedFileError,
     URDFError,
+    deprecated_name,
 )
 
 __version__ = "0.1.0"
@@ -39,7 +42,7 @@ _LAZY: dict[str, str] = {
     "Sphere": "impactpb.surfaces",
     "Box": "impactpb.surfaces",
     "Cylinder": "impactpb.surfaces",
-    "Union": "impactpb.surfaces",
+    "SurfaceUnion": "impactpb.surfaces",
     "Intersection": "impactpb.surfaces",
     "Inverted": "impactpb.surfaces",
     "FromFunction": "impactpb.surfaces",
@@ -88,7 +91,7 @@ __all__ = [
     "PenetrationError",
     "Plane",
     "Plant",
-    "ReferenceError",
+    "ReferenceDesignError",
     "RepetitiveController",
     "Robot",
     "SimSettings",
@@ -97,9 +100,9 @@ __all__ = [
     "Sphere",
     "Surface",
     "SurfaceError",
+    "SurfaceUnion",
     "Trajectory",
     "URDFError",
-    "Union",
     "UnknownShippedFileError",
     "ZeroTorque",
     "design_cubic_reference",
@@ -113,7 +116,13 @@ __all__ = [
 
 
 def __getattr__(name: str) -> Any:
-    """Import a public name on first use (PEP 562)."""
+    """Import a public name on first use (PEP 562); warn on a deprecated name."""
+    if name in DEPRECATED_NAMES:  # ReferenceError -> ReferenceDesignError, one release
+        return deprecated_name(__name__, name)
+    if name == "Union":  # Union -> SurfaceUnion (it shadowed typing.Union), one release
+        warnings.warn("impactpb.Union is deprecated and will be removed in the next release: "
+                      "use impactpb.SurfaceUnion", DeprecationWarning, stacklevel=2)
+        return __getattr__("SurfaceUnion")
     module = _LAZY.get(name)
     if module is None:
         raise AttributeError(f"module 'impactpb' has no attribute {name!r}")
@@ -142,6 +151,6 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
         Plane,
         Sphere,
         Surface,
-        Union,
+        SurfaceUnion,
         make_surface,
     )

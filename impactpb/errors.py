@@ -7,8 +7,13 @@ base class. Each subclass carries the fields that locate the problem.
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
+
+#: Deprecated names of this module -> their new names (kept for one release).
+DEPRECATED_NAMES = {"ReferenceError": "ReferenceDesignError"}
 
 
 class ImpactPBError(Exception):
@@ -102,7 +107,7 @@ class ImpactError(ImpactPBError):
     """The impact map cannot be formed (singular contact, tip not at the surface)."""
 
 
-class ReferenceError(InputError):  # noqa: A001 - the design's name, shadows a rarely used builtin
+class ReferenceDesignError(InputError):
     """A reference motion violates the paper's conditions (10)-(14) or cannot be designed."""
 
 
@@ -164,3 +169,33 @@ class Terminated(KeyboardInterrupt):
     """SIGTERM, raised like Ctrl-C so that a run stops the same way and keeps its data."""
 
     signal_name = "SIGTERM"
+
+
+def deprecated_name(module: str, name: str) -> Any:
+    """The class a deprecated name of :data:`DEPRECATED_NAMES` stands for, with a warning.
+
+    Args:
+        module: Module the name was looked up in (for the messages), e.g. ``"impactpb"``.
+        name: The attribute asked for.
+
+    Returns:
+        The class under its new name.
+
+    Raises:
+        AttributeError: If ``name`` is not a deprecated name.
+    """
+    new = DEPRECATED_NAMES.get(name)
+    if new is None:
+        raise AttributeError(f"module {module!r} has no attribute {name!r}")
+    warnings.warn(
+        f"{module}.{name} is deprecated (it shadows a builtin) and will be removed in the "
+        f"next release: use {module}.{new}",
+        DeprecationWarning,
+        stacklevel=3,
+    )
+    return globals()[new]
+
+
+def __getattr__(name: str) -> Any:
+    """Deprecated aliases (PEP 562): ``ReferenceError`` is :class:`ReferenceDesignError`."""
+    return deprecated_name(__name__, name)

@@ -11,13 +11,30 @@ One fixed, documented policy, no run-time tuning:
   Workers that should run multi-threaded are started with "spawn" or "forkserver".
 
 Results never depend on the thread count: every robot is computed alone.
+
+:class:`ModelPools` holds the ``pin.ModelPool`` objects (one model/data per thread) that
+``pin.abaInParallel`` / ``pin.rneaInParallel`` run a batch with, one pool per thread count.
 """
 
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass
+from typing import Any
 
-__all__ = ["PARALLEL_BATCH", "default_threads", "resolve_threads", "usable_cores"]
+import numpy as np
+import pinocchio as pin
+
+from impactpb.errors import InputError
+
+__all__ = [
+    "PARALLEL_BATCH",
+    "BatchPool",
+    "ModelPools",
+    "default_threads",
+    "resolve_threads",
+    "usable_cores",
+]
 
 #: Smallest batch that runs multi-threaded by default.
 PARALLEL_BATCH = 256
@@ -72,3 +89,57 @@ def resolve_threads(batch_size: int, threads: int | None) -> int:
     if _forked_child:
         return 1
     return max(1, min(count, int(batch_size)))
+
+
+@dataclass(frozen=True)
+class BatchPool:
+    """The Pinocchio objects behind batched dynamics.
+
+    Attributes:
+        pool: A ``pin.ModelPool`` holding one model/data per thread.
+        threads: Number of threads used by ``pin.abaInParallel`` / ``pin.rneaInParallel``.
+    """
+
+    pool: Any
+    threads: int
+
+
+class ModelPools:
+    """The ``pin.ModelPool`` objects of one model, one per thread count, created on first use.
+
+    A pool copies the model when it is created: later changes to the model do not reach it.
+    """
+
+    def __init__(self, model: pin.Model) -> None:
+        """Remember the model the pools are made of.
+
+        Args:
+            model: The Pinocchio model (treat as read-only once a pool exists).
+        """
+        self._model = model
+        self._pools: dict[int, BatchPool] = {}
+
+    def get(self, batch_size: int, threads: int | None = None) -> BatchPool:
+        """The cached pool used for a batch of ``batch_size`` robots.
+
+        Args:
+            batch_size: Number of robots B in the batch.
+            threads: Threads; None picks :func:`default_threads`. Never more than
+                ``batch_size``.
+
+        Returns:
+            The pool (cached per thread count, so per batch size with ``threads=None``).
+
+        Raises:
+            InputError: ``batch_size`` or ``threads`` is not a positive integer.
+        """
+        if not isinstance(batch_size, (int, np.integer)) or batch_size < 1:
+            raise InputError(f"batch_size: expected a positive integer, got {batch_size!r}")
+        if threads is not None and not (isinstance(threads, (int, np.integer)) and threads >= 1):
+            raise InputError(f"threads: expected a positive integer or None, got {threads!r}")
+        count = resolve_threads(int(batch_size), threads)
+        pool = self._pools.get(count)
+        if pool is None:
+            pool = BatchPool(pool=pin.ModelPool(self._model, count), threads=count)
+            self._pools[count] = pool
+        return pool

@@ -5,8 +5,11 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+import pytest
 import yaml
 
+from impactpb.config import Experiment
+from impactpb.errors import ConfigError
 from impactpb.shipped import config_path, robot_path
 
 REPO = Path(__file__).resolve().parent.parent
@@ -23,3 +26,17 @@ def raw_valid() -> dict[str, Any]:
     raw: dict[str, Any] = yaml.safe_load(VALID.read_text())
     raw["robot"]["urdf"] = str(URDF)
     return raw
+
+
+def write(tmp_path: Path, raw: dict[str, Any], name: str = "exp.yaml") -> Path:
+    """Write ``raw`` as the YAML file ``tmp_path / name``."""
+    p = tmp_path / name
+    p.write_text(yaml.safe_dump(raw, sort_keys=False))
+    return p
+
+
+def config_error(raw: dict[str, Any]) -> ConfigError:
+    """The ConfigError that validating ``raw`` raises."""
+    with pytest.raises(ConfigError) as info:
+        Experiment.from_dict(raw)
+    return info.value

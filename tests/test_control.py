@@ -29,7 +29,9 @@ CONTROL_DIR = Path(control.__file__).parent
 # ----------------------------------------------------------------------------- model-free
 
 
-ALLOWED_IMPORTS = {"__future__", "dataclasses", "math", "typing", "numpy", "impactpb.errors"}
+ALLOWED_IMPORTS = {
+    "__future__", "abc", "dataclasses", "math", "typing", "numpy", "impactpb.errors",
+}
 
 
 def _imported_modules(path: Path) -> list[str]:

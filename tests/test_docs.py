@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from impactpb.config_schema import ExperimentConfig, RobotConfig
+from impactpb.config import ExperimentConfig, RobotConfig
 
 ROOT = Path(__file__).resolve().parents[1]
 ARCHITECTURE = ROOT / "docs" / "architecture.md"
@@ -80,3 +80,22 @@ def test_nothing_refers_outside_the_repository() -> None:
             if needle in text:
                 offenders.append(f"{path.relative_to(ROOT)}: {needle}")
     assert not offenders, offenders
+
+
+def test_readme_where_is_what_names_real_functions() -> None:
+    """Every `file` `name` pair of the README's "Where is what" table exists."""
+    import ast
+    import re
+
+    text = (ROOT / "README.md").read_text()
+    section = text.split("## Where is what", 1)[1].split("\n## ", 1)[0]
+    pairs = re.findall(r"`(impactpb/[\w/]+\.py)` `(\w+)`", section)
+    assert len(pairs) >= 17
+    for path, name in pairs:
+        tree = ast.parse((ROOT / path).read_text())
+        defined = {n.name for n in ast.walk(tree)
+                   if isinstance(n, (ast.FunctionDef, ast.ClassDef, ast.AsyncFunctionDef))}
+        assert name in defined, f"README: {path} has no {name}"
+    for eq in ("(3)", "(6)", "(7)", "(8)", "(12)", "(13)", "(14)", "(19)", "(20)", "(21)",
+               "(31)", "(32)", "(34)"):
+        assert eq in section, eq

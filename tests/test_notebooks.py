@@ -111,7 +111,7 @@ def test_your_own_arm_notebook(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) 
     code = _check_common(nb, elapsed)
     print(f"02_your_own_arm.ipynb: {elapsed:.1f} s")
     text = "".join(_text(c) for c in code)
-    assert "ReferenceError: impact point [0.45, 0.0, 0.2] m is not on the surface" in text
+    assert "ReferenceDesignError: impact point [0.45, 0.0, 0.2] m is not on the surface" in text
     assert "SimulationError: simulation failed at t =" in text
     match = re.search(r"scene\.html: ([0-9.]+) MB, external links: 0", text)
     assert match, "scene.html line missing"

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.interpolate import CubicHermiteSpline
 
-from impactpb.errors import ConfigError, ReferenceError
+from impactpb.errors import ConfigError, ReferenceDesignError
 from impactpb.impact import impact_map
 from impactpb.reference import (
     CubicImpactReference,
@@ -20,7 +20,7 @@ from impactpb.robot import Robot
 from impactpb.surfaces import Inverted, Plane, Sphere
 
 WALL = Plane(point=(-0.2, 0.0, 0.0), normal=(1.0, 0.0, 0.0))  # f = x + 0.2 (Section V)
-# The paper design used by configs/paper_2link.yaml (see the module docstring of reference.py)
+# The paper design used by configs/paper_2link.yaml (module docstring of reference/design.py)
 PAPER = {
     "impact_point": (-0.2, -0.3, 0.0),
     "impact_velocity": (-0.7, 0.0, 0.0),
@@ -274,13 +274,13 @@ def _design(robot: Robot, **changes: object) -> DesignedReference:
     ],
 )
 def test_design_errors(paper_robot: Robot, changes: dict[str, object], message: str) -> None:
-    with pytest.raises(ReferenceError, match=message):
+    with pytest.raises(ReferenceDesignError, match=message):
         _design(paper_robot, **changes)
 
 
 def test_design_near_full_reach_is_singular(paper_robot: Robot) -> None:
     y = -math.sqrt((0.55 - 1e-6) ** 2 - 0.2**2)
-    with pytest.raises(ReferenceError, match="singular"):
+    with pytest.raises(ReferenceDesignError, match="singular"):
         _design(paper_robot, impact_point=(-0.2, y, 0.0), q_seed=(-1.9, -0.05))
 
 
@@ -300,7 +300,7 @@ def test_design_argument_errors(paper_robot: Robot) -> None:
 def test_design_on_a_sphere(paper_robot: Robot) -> None:
     """A curved obstacle: the design only needs distance and normal."""
     ball = Sphere(center=(-0.35, -0.3, 0.0), radius=0.15)  # touches x = -0.2 at y = -0.3
-    with pytest.raises(ReferenceError, match="does not stay inside"):  # exits the far side
+    with pytest.raises(ReferenceDesignError, match="does not stay inside"):  # exits the far side
         _design(paper_robot, surface=ball)
     d = _design(paper_robot, surface=ball, overrun=0.15)
     assert abs(float(ball.distance(paper_robot.tip_position(d.q_impact)))) <= 1e-9

@@ -1,4 +1,4 @@
-"""Tests of impactpb.reference_conditions: free-flight checks, c_v (14) and c_wmax (13)."""
+"""Tests of the reference conditions: free-flight checks, c_v (14) and c_wmax (13)."""
 
 from __future__ import annotations
 
@@ -8,10 +8,12 @@ import numpy as np
 import pytest
 from numpy.typing import ArrayLike
 
-from impactpb.errors import ReferenceError
-from impactpb.reference import CubicImpactReference, DesignedReference, design_cubic_reference
-from impactpb.reference_conditions import (
+from impactpb.errors import ReferenceDesignError
+from impactpb.reference import (
+    CubicImpactReference,
+    DesignedReference,
     check_distance_profile,
+    design_cubic_reference,
     distance_and_gradient,
     distance_condition_constant,
     project_onto_surface,
@@ -184,12 +186,12 @@ def test_tangent_start_needs_curving_away(
     t_hat = np.array([-g[1], g[0]]) / np.linalg.norm(g)
     ref = CubicImpactReference(d.q_impact, 2.0 * t_hat, d.v_pre, 1.0, 0.3)
     cavity = Inverted(Sphere(center=(-0.1, -0.3, 0.0), radius=0.1))
-    with pytest.raises(ReferenceError, match=r"does not leave the surface after the impact"):
+    with pytest.raises(ReferenceDesignError, match=r"does not leave the surface after the impact"):
         check_distance_profile(paper_robot, cavity, ref, 2000)
 
 
 def test_reference_must_hit_at_td(paper_robot: Robot, designs: list[DesignedReference]) -> None:
     d = designs[0]
     ref = CubicImpactReference(d.q_impact, d.v_post, -d.v_pre, 1.0, 0.3)  # leaves at Td
-    with pytest.raises(ReferenceError, match=r"does not hit the surface at Td = 1 s"):
+    with pytest.raises(ReferenceDesignError, match=r"does not hit the surface at Td = 1 s"):
         check_distance_profile(paper_robot, WALL, ref, 2000)

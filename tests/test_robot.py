@@ -1,4 +1,4 @@
-"""Tests of impactpb.robot (Robot), impactpb.robot_urdf (loading) and impactpb.robot_catalog.
+"""Tests of impactpb.robot (Robot): its model, dynamics (3), energy and tip kinematics.
 
 Oracles: the closed-form dynamics of the paper's 2-link arm (Section V) and of a uniform-rod
 pendulum, central finite differences, M⁻¹(τ − D q̇ − b) against ABA, energy balance of a
@@ -12,52 +12,27 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
+from paper_arm import (
+    G0,
+    I1,
+    I2,
+    L1,
+    L2,
+    LG1,
+    LG2,
+    M1,
+    M2,
+    paper_coriolis,
+    paper_gravity,
+    paper_mass_matrix,
+    paper_tip,
+    random_configs,
+)
 
-from impactpb.errors import ImpactPBError, InputError, URDFError
-from impactpb.robot import KinematicsError, Robot
-from impactpb.robot_catalog import CATALOG
+from impactpb.errors import InputError
+from impactpb.robot import Robot
 
 ROBOTS = Path(__file__).resolve().parent.parent / "robots"
-
-# Paper, Section V
-M1, M2, L1, L2, LG1, LG2, I1, I2 = 3.0, 2.0, 0.3, 0.25, 0.13, 0.1, 0.01, 0.005
-G0 = 9.81
-
-
-def paper_mass_matrix(q: np.ndarray) -> np.ndarray:
-    c2 = np.cos(q[1])
-    m11 = I1 + I2 + M1 * LG1**2 + M2 * (L1**2 + LG2**2 + 2 * L1 * LG2 * c2)
-    m12 = I2 + M2 * (LG2**2 + L1 * LG2 * c2)
-    m22 = I2 + M2 * LG2**2
-    return np.array([[m11, m12], [m12, m22]])
-
-
-def paper_tip(q: np.ndarray) -> np.ndarray:
-    return np.array(
-        [
-            L1 * np.cos(q[0]) + L2 * np.cos(q[0] + q[1]),
-            L1 * np.sin(q[0]) + L2 * np.sin(q[0] + q[1]),
-            0.0,
-        ]
-    )
-
-
-def paper_gravity(q: np.ndarray) -> np.ndarray:
-    # gravity (0, -g, 0): PE = g (m1 lg1 sin q1 + m2 (l1 sin q1 + lg2 sin(q1 + q2)))
-    c1, c12 = np.cos(q[0]), np.cos(q[0] + q[1])
-    return G0 * np.array([(M1 * LG1 + M2 * L1) * c1 + M2 * LG2 * c12, M2 * LG2 * c12])
-
-
-def paper_coriolis(q: np.ndarray, v: np.ndarray) -> np.ndarray:
-    h = M2 * L1 * LG2 * np.sin(q[1])
-    return np.array([-h * (2 * v[0] * v[1] + v[1] ** 2), h * v[0] ** 2])
-
-
-def random_configs(robot: Robot, count: int, seed: int) -> np.ndarray:
-    rng = np.random.default_rng(seed)
-    lo = np.where(np.isfinite(robot.lower_limits), robot.lower_limits, -np.pi)
-    hi = np.where(np.isfinite(robot.upper_limits), robot.upper_limits, np.pi)
-    return rng.uniform(lo, hi, size=(count, robot.n))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -362,61 +337,6 @@ def test_damped_energy_decreases(test_data_dir: Path) -> None:
     assert np.all(np.diff(energies) < 1e-12)
 
 
-# ---------------------------------------------------------------------------------------------
-# Inverse kinematics
-# ---------------------------------------------------------------------------------------------
-
-
-def test_ik_paper_arm_reaches_the_papers_impact_point(paper_robot: Robot) -> None:
-    target = np.array([-0.2, -0.3, 0.0])  # on the wall f(x) = x + 0.2 = 0
-    q = paper_robot.inverse_kinematics(target, q_seed=np.array([-1.5, 1.0]))
-    assert np.linalg.norm(paper_robot.tip_position(q) - target) <= 1e-10
-    np.testing.assert_allclose(paper_tip(q), target, atol=1e-10)
-
-
-def test_ik_ur5_and_panda_within_limits(ur5: Robot, panda: Robot) -> None:
-    for robot, q_ref in (
-        (ur5, np.array([0.3, -1.2, 1.4, -0.4, 0.5, 0.1])),
-        (panda, np.array([0.2, -0.3, 0.1, -2.0, 0.1, 1.8, 0.5])),
-    ):
-        target = robot.tip_position(q_ref) + np.array([0.04, -0.03, 0.05])
-        seed = np.clip(q_ref + 0.3, robot.lower_limits, robot.upper_limits)
-        q = robot.inverse_kinematics(target, q_seed=seed)
-        assert np.linalg.norm(robot.tip_position(q) - target) <= 1e-10
-        assert np.all(q >= robot.lower_limits) and np.all(q <= robot.upper_limits)
-
-
-def test_ik_unreachable_target_raises(paper_robot: Robot) -> None:
-    with pytest.raises(KinematicsError, match="did not converge") as info:
-        paper_robot.inverse_kinematics(np.array([1.0, 0.0, 0.0]), q_seed=np.array([0.3, 0.3]))
-    err = info.value
-    assert isinstance(err, InputError)
-    assert err.residual == pytest.approx(1.0 - (L1 + L2), abs=1e-6)
-    assert err.min_singular_value < 1e-3
-    assert "out of reach" in str(err)
-    assert err.q.shape == (2,)
-    with pytest.raises(KinematicsError, match="outside the workspace"):
-        paper_robot.inverse_kinematics(np.array([0.2, 0.1, 0.3]), q_seed=np.array([0.3, 0.3]))
-
-
-def test_ik_singular_solution_raises(paper_robot: Robot) -> None:
-    with pytest.raises(KinematicsError, match="singular configuration") as info:
-        paper_robot.inverse_kinematics(
-            np.array([L1 + L2, 0.0, 0.0]), q_seed=np.array([0.3, 0.3]), tol=1e-6, singular_tol=1e-2
-        )
-    assert info.value.residual <= 1e-6
-
-
-def test_ik_bad_arguments(paper_robot: Robot) -> None:
-    with pytest.raises(InputError, match="target"):
-        paper_robot.inverse_kinematics(np.array([0.1, 0.2]), q_seed=np.zeros(2))
-    with pytest.raises(InputError, match="q_seed"):
-        paper_robot.inverse_kinematics(np.array([0.1, 0.2, 0.0]), q_seed=np.zeros(3))
-    with pytest.raises(InputError, match="tol"):
-        paper_robot.inverse_kinematics(np.array([0.1, 0.2, 0.0]), q_seed=np.zeros(2), tol=0.0)
-    with pytest.raises(InputError, match="max_iter"):
-        paper_robot.inverse_kinematics(np.array([0.1, 0.2, 0.0]), np.zeros(2), max_iter=0)
-
 
 # ---------------------------------------------------------------------------------------------
 # Input validation and read-only state
@@ -457,222 +377,6 @@ def test_constructor_copies_the_model(paper_robot: Robot) -> None:
     np.testing.assert_array_equal(robot.model.gravity.linear, [0.0, 0.0, -1.0])
     assert robot.gravity_torque(np.zeros(2)) == pytest.approx(np.zeros(2))
 
-
-# ---------------------------------------------------------------------------------------------
-# URDF loading: conversions and bad input
-# ---------------------------------------------------------------------------------------------
-
-
-def test_user_urdf_outside_robots_dir(test_data_dir: Path) -> None:
-    robot = Robot.from_urdf(test_data_dir / "three_link_arm.urdf", "tool", name="user arm")
-    assert robot.name == "user arm"
-    assert robot.n == 3
-    assert robot.urdf_path == (test_data_dir / "three_link_arm.urdf").resolve()
-    assert robot.visual_model is not None and robot.visual_model.ngeoms == 5
-    np.testing.assert_allclose(robot.tip_position(np.zeros(3)), [0.65, 0.0, 0.4], atol=1e-15)
-
-
-def test_locked_joint_at_given_value(test_data_dir: Path) -> None:
-    path = test_data_dir / "three_link_arm.urdf"
-    full = Robot.from_urdf(path, "tool")
-    reduced = Robot.from_urdf(path, "tool", locked_joints={"joint2": 0.5})
-    assert reduced.n == 2
-    assert reduced.joint_names == ("joint1", "joint3")
-    assert reduced.locked_joints == {"joint2": 0.5}
-    assert reduced.visual_model is not None
-    for q in ([0.3, -0.7], [-1.0, 1.2]):
-        np.testing.assert_allclose(
-            reduced.tip_position(np.array(q)),
-            full.tip_position(np.array([q[0], 0.5, q[1]])),
-            atol=1e-14,
-        )
-
-
-def test_continuous_joint_becomes_unlimited_revolute(test_data_dir: Path) -> None:
-    robot = Robot.from_urdf(test_data_dir / "continuous_joint.urdf", "tip")
-    assert robot.converted_joints == ("joint1",)
-    assert robot.n == robot.nq == robot.nv == 2
-    assert robot.lower_limits[0] == -np.inf and robot.upper_limits[0] == np.inf
-    # the angle is the configuration: a full turn brings the tip back
-    q = np.array([0.7, 0.2])
-    np.testing.assert_allclose(
-        robot.tip_position(q + [2 * np.pi, 0.0]), robot.tip_position(q), atol=1e-14
-    )
-
-
-def test_placeholder_limits_are_unlimited(test_data_dir: Path) -> None:
-    robot = Robot.from_urdf(test_data_dir / "placeholder_limits.urdf", "tip")
-    np.testing.assert_array_equal(robot.lower_limits, [-3.14, -np.inf])
-    np.testing.assert_array_equal(robot.upper_limits, [3.14, np.inf])
-
-
-def test_missing_mesh_loads_without_visuals(test_data_dir: Path) -> None:
-    robot = Robot.from_urdf(test_data_dir / "missing_mesh.urdf", "tip")
-    assert robot.visual_model is None
-    assert robot.visual_error is not None and "missing.stl" in robot.visual_error
-    assert robot.n == 2
-
-
-BAD_FILES = [
-    ("malformed.urdf", r"malformed XML at line 10, column \d+: mismatched tag"),
-    ("not_a_robot.urdf", r"root element is <sdf>, expected <robot>"),
-    ("no_name.urdf", r"<robot> has no name"),
-    ("negative_mass.urdf", r"link 'link2' has a negative mass -1\.0 kg"),
-    ("zero_mass.urdf", r"link 'link2' has zero mass but a non-zero inertia"),
-    ("indefinite_inertia.urdf", r"link 'link1' .* not positive definite"),
-    ("triangle_inertia.urdf", r"link 'link1' .* triangle inequality"),
-    ("floating_joint.urdf", r"joint 'float_base' is floating: .*fixed-base"),
-    ("planar_joint.urdf", r"joint 'slide_base' is planar"),
-    ("no_limit.urdf", r"joint 'joint2' is revolute but has no <limit>"),
-    ("undefined_link.urdf", r"child link 'ghost' is not defined"),
-    ("two_parents.urdf", r"link 'link2' is the child of two joints"),
-    ("massless_joint.urdf", r"mass matrix is singular .* joint 'joint2' moves no mass"),
-]
-
-
-@pytest.mark.parametrize(("filename", "message"), BAD_FILES)
-def test_bad_urdf_raises_urdf_error(
-    filename: str, message: str, test_data_dir: Path, capfd: pytest.CaptureFixture[str]
-) -> None:
-    path = test_data_dir / filename
-    with pytest.raises(URDFError, match=message) as info:
-        Robot.from_urdf(path, "tip")
-    assert info.value.path == str(path.resolve())
-    # caught before Pinocchio/urdfdom, which would print to stderr
-    assert capfd.readouterr().err == ""
-
-
-def test_missing_file(tmp_path: Path) -> None:
-    with pytest.raises(URDFError, match="file not found") as info:
-        Robot.from_urdf(tmp_path / "nothing.urdf", "tip")
-    assert info.value.path == str((tmp_path / "nothing.urdf").resolve())
-
-
-@pytest.mark.parametrize(
-    ("kwargs", "message"),
-    [
-        ({"tip_frame": "nope"}, r"unknown tip frame 'nope'; frames that move .*link2, .*tip"),
-        ({"tip_frame": "base"}, r"tip frame 'base' is fixed to the base"),
-        ({"gravity": (0.0, -9.81)}, r"gravity: expected 3 finite values"),
-        ({"gravity": (0.0, np.nan, 0.0)}, r"gravity: expected 3 finite values"),
-        ({"damping": (0.1,)}, r"damping: expected 2 finite values .* 2-joint robot"),
-        ({"damping": (0.1, -0.2)}, r"damping: values must be >= 0"),
-        ({"armature": (0.1,)}, r"armature: expected 2 finite values >= 0 \[kg·m\^2\] for a "
-                               r"2-joint robot"),
-        ({"armature": (0.1, np.inf)}, r"armature: expected 2 finite values"),
-        ({"armature": (0.1, -0.2)}, r"armature: values must be >= 0"),
-        ({"locked_joints": ["elbow"]}, r"locked_joints: unknown joint 'elbow'; movable joints: "),
-        ({"locked_joints": "joint1"}, r"locked_joints: expected a list of joint names"),
-        ({"locked_joints": {"joint1": 4.0}}, r"locked_joints\.joint1: value 4\.0 is outside"),
-        ({"locked_joints": ["joint1", "joint2"]}, r"every joint is locked"),
-        ({"extra_frames": {"tip": ("link2", (0, 0, 0))}}, r"extra_frames\.tip: .* already exists"),
-        ({"extra_frames": {"t2": ("nowhere", (0, 0, 0))}}, r"unknown parent frame 'nowhere'"),
-    ],
-)
-def test_bad_arguments_raise_urdf_error(kwargs: dict, message: str, test_data_dir: Path) -> None:
-    arguments = {"tip_frame": "tip", **kwargs}
-    with pytest.raises(URDFError, match=message):
-        Robot.from_urdf(test_data_dir / "valid_two_link.urdf", **arguments)
-
-
-def test_extra_frame_offsets_tip(test_data_dir: Path) -> None:
-    robot = Robot.from_urdf(
-        test_data_dir / "valid_two_link.urdf",
-        "probe",
-        extra_frames={"probe": ("tip", (0.05, 0.0, 0.0))},
-    )
-    np.testing.assert_allclose(robot.tip_position(np.zeros(2)), [0.45, 0.0, 0.0], atol=1e-15)
-    assert "probe" in robot.frame_names
-
-
-def test_nq_not_equal_nv_model_rejected() -> None:
-    model = pin.Model()
-    joint = model.addJoint(0, pin.JointModelRUBZ(), pin.SE3.Identity(), "wheel")
-    model.appendBodyToJoint(joint, pin.Inertia.FromCylinder(1.0, 0.1, 0.1), pin.SE3.Identity())
-    model.addBodyFrame("rim", joint, pin.SE3.Identity(), 0)
-    with pytest.raises(URDFError, match=r"joint 'wheel' .* nq = 2, nv = 1"):
-        Robot(model, "rim")
-
-
-# ---------------------------------------------------------------------------------------------
-# example-robot-data catalogue
-# ---------------------------------------------------------------------------------------------
-
-# The documented catalogue (robot_catalog module docstring): name → (n, default tip frame)
-DOCUMENTED = {
-    "asr_twodof": (2, "Tip"),
-    "double_pendulum": (2, "tip"),
-    "finger_edu": (3, "finger_tip_link"),
-    "kinova": (6, "j2s6s200_end_effector"),
-    "panda": (7, "panda_hand_tcp"),
-    "so100": (6, "gripper"),
-    "so101": (5, "gripper_frame_link"),
-    "talos_left_arm": (6, "wrist_left_ft_tool_link"),
-    "ur3": (6, "tool0"),
-    "ur5": (6, "tool0"),
-    "ur10": (6, "tool0"),
-    "xarm7": (7, "link_eef"),
-    "z1": (6, "gripperStator"),
-}
-
-
-def test_catalogue_is_the_documented_one() -> None:
-    assert {name: (e.n, e.tip_frame) for name, e in CATALOG.items()} == DOCUMENTED
-    infos = Robot.available_example_robots()
-    assert [info.name for info in infos] == sorted(DOCUMENTED)
-    for info in infos:
-        assert (info.n, info.tip_frame) == DOCUMENTED[info.name]
-        assert info.tip_frame in info.frames
-        assert info.urdf.is_file()
-
-
-@pytest.mark.parametrize("name", sorted(DOCUMENTED))
-def test_every_catalogue_arm_loads(name: str) -> None:
-    robot = Robot.from_example_robot_data(name)
-    n, tip = DOCUMENTED[name]
-    assert robot.name == name
-    assert robot.n == robot.nq == robot.nv == robot.model.nq == robot.model.nv == n
-    assert robot.tip_frame == tip
-    assert robot.visual_model is not None, robot.visual_error
-    q = random_configs(robot, 1, seed=10)[0]
-    assert np.all(np.linalg.eigvalsh(robot.mass_matrix(q)) > 0)
-    assert np.all(np.isfinite(robot.forward_dynamics(q, np.zeros(n), np.zeros(n))))
-    assert robot.tip_jacobian(q).shape == (3, n)
-    assert np.abs(robot.tip_jacobian(q)).max() > 0
-
-
-def test_panda_fingers_locked_and_unlockable(panda: Robot) -> None:
-    assert panda.n == 7
-    assert set(panda.locked_joints) == {"panda_finger_joint1", "panda_finger_joint2"}
-    full = Robot.from_example_robot_data("panda", locked_joints=[])
-    assert full.n == 9
-
-
-def test_kinova_continuous_joints_converted() -> None:
-    robot = Robot.from_example_robot_data("kinova")
-    assert robot.converted_joints == ("j2s6s200_joint_1", "j2s6s200_joint_4", "j2s6s200_joint_6")
-    assert np.isinf(robot.lower_limits[[0, 3, 5]]).all()
-
-
-def test_double_pendulum_tip_at_end_of_link2() -> None:
-    robot = Robot.from_example_robot_data("double_pendulum", gravity=(0.0, 0.0, -9.81))
-    data = robot.model.createData()
-    for q in random_configs(robot, 3, seed=11):
-        pin.framesForwardKinematics(robot.model, data, q)
-        joint2 = data.oMi[robot.model.getJointId("joint2")].translation
-        assert np.linalg.norm(robot.tip_position(q) - joint2) == pytest.approx(0.22, abs=1e-14)
-
-
-def test_unknown_example_robot_lists_known_names() -> None:
-    with pytest.raises(URDFError, match=r"unknown example-robot-data arm; known names: .*panda"):
-        Robot.from_example_robot_data("ur42")
-    with pytest.raises(URDFError, match=r"unknown tip frame 'nope'"):
-        Robot.from_example_robot_data("ur5", tip_frame="nope")
-
-
-def test_errors_share_the_base_class(test_data_dir: Path) -> None:
-    with pytest.raises(ImpactPBError):
-        Robot.from_urdf(test_data_dir / "negative_mass.urdf", "tip")
 
 
 def test_robot_from_a_model_built_in_code_with_default_limits() -> None:

@@ -21,17 +21,17 @@ from hypothesis import strategies as st
 from impactpb.control import ZeroTorque
 from impactpb.robot import Robot
 from impactpb.sim import InitialState, Plant, SimSettings, simulate
-from impactpb.sim.events import (
-    Crossing,
-    brent_root,
-    find_first_crossing,
-    grid_spacing,
+from impactpb.sim.events import Crossing, find_first_crossing
+from impactpb.sim.hermite import (
+    DIP_SAFETY,
+    dip_margin,
     hermite_coefficients,
     hermite_critical_points,
     hermite_lower_bound,
+    hermite_third,
     hermite_value,
-    snap_root,
 )
+from impactpb.sim.roots import brent_root, grid_spacing, snap_root
 from impactpb.surfaces import Plane
 
 finite = st.floats(min_value=-10.0, max_value=10.0, allow_nan=False)
@@ -304,3 +304,61 @@ def test_snap_root_is_canonical_and_unbiased() -> None:
     root = 0.3e-3 + 1.234e-13
     assert snap_root(lambda t: root - t, root - 1e-13, root + 1e-14, spacing,
                      limit=root + 1e-14) == root + 1e-14
+
+
+GRAZE_OMEGA = 5.0  # [rad/s]: the Hermite error L (ω h)⁴ / 384 is 5e-6 m at 20 Hz
+
+
+def _graze(
+    spinning_pendulum: Robot, rate: float, delta: float, frac: float
+) -> tuple[Any, float]:
+    """The tip circle enters a wall by ``delta`` [m] (< 0: passes outside), the dip centred
+    at ``frac`` of a step.
+
+    Returns the trajectory of the run up to just after the dip and the closed-form entry time.
+    """
+    alpha, omega, h = 0.4, GRAZE_OMEGA, 1.0 / rate
+    d = L - delta
+    beta = math.acos(min(d / L, 1.0))  # half-angle of the arc inside the wall
+    t_centre = (max(10, math.ceil(beta / omega / h) + 5) + frac) * h
+    theta0 = alpha - omega * t_centre
+    plant = Plant(spinning_pendulum, _wall(alpha, d), 1.0)
+    settings = SimSettings(duration=t_centre + 0.5 * h, control_rate=rate)
+    traj = simulate(plant, ZeroTorque(1), None, InitialState([theta0], [omega]), settings)
+    return traj, t_centre - beta / omega
+
+
+@pytest.mark.parametrize("frac", [0.5, 0.13, 0.91])
+@pytest.mark.parametrize("delta", [1e-11, 1e-9, 1e-7, 1e-5, 1e-3])
+@pytest.mark.parametrize("rate", [20.0, 100.0, 1000.0])
+def test_grazing_dips_are_found_at_any_step(
+    spinning_pendulum: Robot, rate: float, delta: float, frac: float
+) -> None:
+    """Dips far shallower than the Hermite interpolant's own error are still found."""
+    traj, t_in = _graze(spinning_pendulum, rate, delta, frac)
+    assert traj.n_impacts == 1
+    assert abs(traj.impact_t[0] - t_in) <= 1e-9
+
+
+@pytest.mark.parametrize("rate", [20.0, 100.0])
+def test_grazing_near_miss_at_a_coarse_step_is_no_impact(
+    spinning_pendulum: Robot, rate: float
+) -> None:
+    """The circle passes 1e-11 m outside the wall: searched (the margin), no impact."""
+    traj, _ = _graze(spinning_pendulum, rate, -1e-11, 0.13)
+    assert traj.n_impacts == 0
+    assert traj.meta["event_evaluations"] > 0
+
+
+def test_dip_margin_grows_with_the_step_error() -> None:
+    """The margin estimates h⁴ max|f⁗| / 384 of f = −L cos(ω t) (safety DIP_SAFETY)."""
+    omega = GRAZE_OMEGA
+    for h in (0.05, 0.01, 0.001):
+        t = np.array([-h, 0.0, h])
+        f, fd = -L * np.cos(omega * t), L * omega * np.sin(omega * t)
+        prev = hermite_third(f[0], fd[0], f[1], fd[1], h)
+        this = hermite_third(f[1], fd[1], f[2], fd[2], h)
+        margin = float(dip_margin(this, prev, h, 0.0))
+        bound = L * omega**4 * h**4 / 384.0
+        assert DIP_SAFETY * bound * 0.9 <= margin <= DIP_SAFETY * bound * 1.1
+        assert float(dip_margin(this, math.nan, h, 1e-10)) > 1e-10  # no history: own scale

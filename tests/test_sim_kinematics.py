@@ -13,7 +13,7 @@ import pytest
 from impactpb.robot import Robot
 from impactpb.sim.kernel import RobotKernel
 from impactpb.sim.kinematics import TipGap
-from impactpb.surfaces import Box, Cylinder, Inverted, Plane, Sphere, Surface, Union
+from impactpb.surfaces import Box, Cylinder, Inverted, Plane, Sphere, Surface, SurfaceUnion
 
 SURFACES: list[Surface] = [
     Plane((0.1, -0.2, 0.3), (1.0, 2.0, -0.5)),
@@ -21,7 +21,7 @@ SURFACES: list[Surface] = [
     Box((0.0, 0.3, 0.1), (0.2, 0.1, 0.3)),
     Cylinder((0.1, 0.0, 0.2), (0.0, 1.0, 1.0), 0.15),
     Inverted(Sphere((0.0, 0.0, 0.3), 1.5)),
-    Union(Plane((-0.2, 0, 0), (1, 0, 0)), Sphere((0.3, 0.3, 0.0), 0.1)),
+    SurfaceUnion(Plane((-0.2, 0, 0), (1, 0, 0)), Sphere((0.3, 0.3, 0.0), 0.1)),
 ]
 
 

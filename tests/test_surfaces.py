@@ -20,7 +20,7 @@ from impactpb.surfaces import (
     Plane,
     Sphere,
     Surface,
-    Union,
+    SurfaceUnion,
     make_surface,
 )
 
@@ -65,7 +65,7 @@ def _ellipsoid(x: np.ndarray) -> np.ndarray:
 
 
 BOUNDS = {
-    "union": Union(
+    "union": SurfaceUnion(
         Sphere(center=(0.33, 0.1, -0.05), radius=0.41),
         Box(center=(-0.29, 0.07, 0.12), half_extents=(0.31, 0.23, 0.37), rotation=R_BOX),
         Plane(point=(0.0, -1.13, 0.0), normal=(0.1, 1.0, 0.05)),
@@ -75,7 +75,9 @@ BOUNDS = {
         Cylinder(center=(-0.11, 0.05, 0.0), axis=(0.1, 0.2, 1.0), radius=0.57),
     ),
     "inverted_union": Inverted(
-        Union(Sphere((0.3, 0.1, 0.0), 0.5), Cylinder((-0.2, 0.0, 0.1), (0, 1, 0.2), 0.3, 0.4))
+        SurfaceUnion(
+            Sphere((0.3, 0.1, 0.0), 0.5), Cylinder((-0.2, 0.0, 0.1), (0, 1, 0.2), 0.3, 0.4)
+        )
     ),
 }
 
@@ -353,7 +355,7 @@ def test_inverted_sphere_inside_is_free() -> None:
 def test_union_intersection_min_max_and_bounds() -> None:
     a = Sphere((0, 0, 0), 1.0)
     b = Sphere((1.5, 0, 0), 1.0)
-    u, i = Union(a, b), Intersection(a, b)
+    u, i = SurfaceUnion(a, b), Intersection(a, b)
     assert not u.exact_sdf and not i.exact_sdf
     x = np.random.default_rng(6).uniform(-2, 3, size=(100, 3))
     np.testing.assert_array_equal(u.distance(x), np.minimum(a.distance(x), b.distance(x)))
@@ -450,7 +452,7 @@ def test_config_form_examples() -> None:
             },
         }
     )
-    assert nested == Inverted(Union(Sphere((0, 0, 0), 1.0)))
+    assert nested == Inverted(SurfaceUnion(Sphere((0, 0, 0), 1.0)))
     assert Plane((0, 0, 0), (1, 0, 0)) != Plane((0, 0, 0), (0, 1, 0))
     assert Plane((0, 0, 0), (1, 0, 0)) != Sphere((0, 0, 0), 1.0)
 
@@ -561,8 +563,8 @@ def test_constructor_errors() -> None:
         Box((0, 0, 0), (1, 1, 1), rotation=2 * np.eye(3))
     with pytest.raises(SurfaceError, match=r"Cylinder\.radius"):
         Cylinder((0, 0, 0), (0, 0, 1), float("inf"))
-    with pytest.raises(SurfaceError, match=r"Union\.parts: expected at least one"):
-        Union()
+    with pytest.raises(SurfaceError, match=r"SurfaceUnion\.parts: expected at least one"):
+        SurfaceUnion()
     with pytest.raises(SurfaceError, match=r"Intersection\.parts\[1\]: expected a Surface"):
         Intersection(Sphere((0, 0, 0), 1.0), "sphere")  # type: ignore[arg-type]
     with pytest.raises(SurfaceError, match=r"Inverted\.surface"):
@@ -625,3 +627,23 @@ def test_runtime_protocol() -> None:
     for s in ALL.values():
         assert isinstance(s, Surface)
     assert not isinstance(object(), Surface)
+
+
+def test_union_is_a_deprecated_alias_of_surface_union() -> None:
+    import impactpb
+    from impactpb import surfaces
+
+    for _ in range(2):  # every access warns (the alias is not cached)
+        with pytest.warns(DeprecationWarning, match=r"impactpb\.surfaces\.SurfaceUnion"):
+            assert surfaces.Union is SurfaceUnion
+        with pytest.warns(DeprecationWarning, match=r"impactpb\.SurfaceUnion"):
+            assert impactpb.Union is SurfaceUnion
+    with pytest.warns(DeprecationWarning, match="SurfaceUnion"):
+        from impactpb.surfaces import Union
+    assert Union is SurfaceUnion
+    assert impactpb.SurfaceUnion is SurfaceUnion
+    assert "Union" not in surfaces.__all__ and "SurfaceUnion" in surfaces.__all__
+    spec = {"type": "union", "parts": [{"type": "sphere", "center": [0, 0, 0], "radius": 1.0}]}
+    assert type(make_surface(spec)) is SurfaceUnion  # the config keeps `type: union`
+    with pytest.raises(AttributeError, match="NoSuchSurface"):
+        getattr(surfaces, "NoSuchSurface")

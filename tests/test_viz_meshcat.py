@@ -32,10 +32,13 @@ from impactpb.surfaces import (
     Inverted,
     Plane,
     Sphere,
-    Union,
+    SurfaceUnion,
 )
 from impactpb.viz import meshcat as vm
 from impactpb.viz import scene as sc
+from impactpb.viz.meshcat import server as vm_server
+from impactpb.viz.meshcat import static_html as vm_static_html
+from impactpb.viz.scene import markers as sc_markers
 
 WALL = Plane(point=(-0.2, 0.0, 0.0), normal=(1.0, 0.0, 0.0))
 PAPER_GEOMETRIES = ["base_0", "link1_0", "link1_1", "link2_0", "link2_1", "tip_0"]
@@ -70,14 +73,14 @@ def _pid_alive(pid: int) -> bool:
 def server_pids(monkeypatch: pytest.MonkeyPatch) -> list[int]:
     """Records the pid of every meshcat server the viz module starts."""
     pids: list[int] = []
-    start = vm._start_visualizer
+    start = vm_server.start_visualizer
 
     def recording(timeout: float) -> Any:
         vis = start(timeout)
         pids.append(vis.window.server_proc.pid)
         return vis
 
-    monkeypatch.setattr(vm, "_start_visualizer", recording)
+    monkeypatch.setattr(vm_server, "start_visualizer", recording)
     return pids
 
 
@@ -100,7 +103,7 @@ class _LinkCollector(HTMLParser):
 
 
 def test_scene_nodes_for_the_paper_arm(paper_robot: Any, run: SimpleNamespace) -> None:
-    scene = vm.build_scene(paper_robot, WALL, run.t, run.q, q_d=run.q_d, impacts=run.impact_q)
+    scene = sc.build_scene(paper_robot, WALL, run.t, run.q, q_d=run.q_d, impacts=run.impact_q)
     assert scene.paths("robot/") == [f"robot/0/{g}" for g in PAPER_GEOMETRIES]
     # everything but the fixed base box moves
     assert sorted(scene.animated) == sorted(f"robot/0/{g}" for g in PAPER_GEOMETRIES[1:])
@@ -132,7 +135,7 @@ def test_urdf_cylinder_rotated_onto_z(paper_robot: Any) -> None:
 def test_animation_frames_follow_forward_kinematics(paper_robot: Any,
                                                     run: SimpleNamespace) -> None:
     fps = 40.0
-    scene = vm.build_scene(paper_robot, WALL, run.t, run.q, fps=fps)
+    scene = sc.build_scene(paper_robot, WALL, run.t, run.q, fps=fps)
     duration = run.t[-1] - run.t[0]
     assert scene.n_frames == int(np.floor(duration * fps + 1e-9)) + 1 == 81
     np.testing.assert_allclose(np.diff(scene.t_frames), 1.0 / fps)
@@ -149,7 +152,7 @@ def test_animation_frames_follow_forward_kinematics(paper_robot: Any,
 
 
 def test_scene_frame_puts_gravity_down(paper_robot: Any, run: SimpleNamespace) -> None:
-    scene = vm.build_scene(paper_robot, WALL, run.t, run.q)
+    scene = sc.build_scene(paper_robot, WALL, run.t, run.q)
     r_vw = scene.frame.root[:3, :3]
     np.testing.assert_allclose(r_vw @ (paper_robot.gravity / 9.81), [0, 0, -1], atol=1e-12)
     np.testing.assert_allclose(r_vw @ scene.frame.center + scene.frame.root[:3, 3], 0,
@@ -161,7 +164,7 @@ def test_scene_frame_puts_gravity_down(paper_robot: Any, run: SimpleNamespace) -
 
 
 def test_plane_slab_lies_on_the_solid_side(paper_robot: Any, run: SimpleNamespace) -> None:
-    scene = vm.build_scene(paper_robot, WALL, run.t, run.q, impacts=run.impact_q)
+    scene = sc.build_scene(paper_robot, WALL, run.t, run.q, impacts=run.impact_q)
     (slab,) = [n for n in scene.nodes if n.path.startswith("surface/")]
     geom = slab.obj.lower()["geometries"][0]
     width, height, depth = geom["width"], geom["height"], geom["depth"]
@@ -186,7 +189,7 @@ def test_plane_slab_lies_on_the_solid_side(paper_robot: Any, run: SimpleNamespac
         (Cylinder(center=(-0.4, 0.0, 0.0), axis=(0, 0, 1), radius=0.2, half_length=0.1),
          ["CylinderGeometry"]),
         (Cylinder(center=(-0.4, 0.0, 0.0), axis=(0, 1, 0), radius=0.2), ["CylinderGeometry"]),
-        (Union(WALL, Sphere(center=(0.0, -0.6, 0.0), radius=0.1)),
+        (SurfaceUnion(WALL, Sphere(center=(0.0, -0.6, 0.0), radius=0.1)),
          ["BoxGeometry", "SphereGeometry"]),
         (Intersection(Sphere(center=(0, 0, 0), radius=0.6), Inverted(Sphere(center=(0, 0, 0),
                                                                             radius=0.7))),
@@ -243,7 +246,7 @@ def test_ur5_meshes_keep_their_collada_materials(ur5: Any) -> None:
 def test_batch_draws_every_robot(paper_robot: Any, run: SimpleNamespace) -> None:
     q = np.stack([run.q, run.q + 0.05])
     impacts = np.stack([run.impact_q, np.full_like(run.impact_q, np.nan)])
-    scene = vm.build_scene(paper_robot, WALL, run.t, q, impacts=impacts)
+    scene = sc.build_scene(paper_robot, WALL, run.t, q, impacts=impacts)
     assert len(scene.paths("robot/0/")) == len(scene.paths("robot/1/")) == 6
     assert scene.paths("paths/actual/") == ["paths/actual/0", "paths/actual/1"]
     assert len(scene.paths("impacts/0/")) == len(run.impact_t)
@@ -251,8 +254,8 @@ def test_batch_draws_every_robot(paper_robot: Any, run: SimpleNamespace) -> None
 
 
 def test_impact_times_give_the_same_markers(paper_robot: Any, run: SimpleNamespace) -> None:
-    a = vm.build_scene(paper_robot, WALL, run.t, run.q, impacts=run.impact_q)
-    b = vm.build_scene(paper_robot, WALL, run.t, run.q, impact_t=run.impact_t)
+    a = sc.build_scene(paper_robot, WALL, run.t, run.q, impacts=run.impact_q)
+    b = sc.build_scene(paper_robot, WALL, run.t, run.q, impact_t=run.impact_t)
     ta = [n.transform for n in a.nodes if n.path.startswith("impacts/")]
     tb = [n.transform for n in b.nodes if n.path.startswith("impacts/")]
     np.testing.assert_allclose(ta, tb, atol=1e-12)
@@ -261,10 +264,10 @@ def test_impact_times_give_the_same_markers(paper_robot: Any, run: SimpleNamespa
 def test_long_paths_are_decimated(paper_robot: Any) -> None:
     t = np.linspace(0.0, 30.0, 30001)
     q = np.column_stack([-1.5 + 0.2 * np.sin(t), -1.0 + 0.1 * np.cos(t)])
-    scene = vm.build_scene(paper_robot, None, t, q, fps=10)
+    scene = sc.build_scene(paper_robot, None, t, q, fps=10)
     line = next(n for n in scene.nodes if n.path == "paths/actual/0")
     count = line.obj.lower()["geometries"][0]["data"]["attributes"]["position"]["array"]
-    assert len(count.data) // (3 * 4) <= vm.MAX_LINE_POINTS
+    assert len(count.data) // (3 * 4) <= sc_markers.MAX_LINE_POINTS
 
 
 @pytest.mark.parametrize(
@@ -283,7 +286,7 @@ def test_bad_input_raises(paper_robot: Any, run: SimpleNamespace, kwargs: dict[s
     args: dict[str, Any] = {"t": run.t, "q": run.q}
     args.update(kwargs)
     with pytest.raises(InputError, match=match):
-        vm.build_scene(paper_robot, WALL, **args)
+        sc.build_scene(paper_robot, WALL, **args)
 
 
 # ----------------------------------------------------------------------------- HTML
@@ -329,7 +332,7 @@ def test_server_is_shut_down_on_error(paper_robot: Any, run: SimpleNamespace,
     def broken(vis: Any, scene: Any) -> None:
         raise RuntimeError("boom")
 
-    monkeypatch.setattr(vm, "_send_static", broken)
+    monkeypatch.setattr(vm_static_html, "send_static", broken)
     with pytest.raises(RuntimeError, match="boom"):
         vm.scene_html(paper_robot, WALL, run.t, run.q)
     assert len(server_pids) == 1 and not _pid_alive(server_pids[0])
@@ -387,7 +390,7 @@ def test_robot_without_visuals_is_drawn_as_a_skeleton(paper_robot: Any,
     bare = SimpleNamespace(model=paper_robot.model, visual_model=None,
                            tip_position=paper_robot.tip_position, gravity=paper_robot.gravity,
                            tip_frame_id=paper_robot.tip_frame_id)
-    scene = vm.build_scene(bare, WALL, run.t, run.q, fps=10)
+    scene = sc.build_scene(bare, WALL, run.t, run.q, fps=10)
     assert scene.paths("robot/") == [f"robot/0/skeleton_{k}" for k in range(3)]  # 2 joints, tip
     tip = scene.animated["robot/0/skeleton_2"]
     q_frames = np.array([[np.interp(tk, run.t, run.q[:, j]) for j in range(2)]
@@ -399,7 +402,7 @@ def test_nan_rows_hold_the_last_configuration(paper_robot: Any, run: SimpleNames
     q = np.array(run.q)
     q[300:] = np.nan  # a batch robot that failed at t = 1.5 s
     passive_qd = np.full_like(q, np.nan)
-    scene = vm.build_scene(paper_robot, WALL, run.t, q, q_d=passive_qd, fps=10)
+    scene = sc.build_scene(paper_robot, WALL, run.t, q, q_d=passive_qd, fps=10)
     assert scene.paths("paths/") == ["paths/actual/0"]  # no desired path without a reference
     tip = scene.animated["robot/0/tip_0"]
     held = paper_robot.tip_position(run.q[299])
@@ -408,4 +411,4 @@ def test_nan_rows_hold_the_last_configuration(paper_robot: Any, run: SimpleNames
     np.testing.assert_allclose(tip[late, :3, 3], np.tile(held, (late.sum(), 1)), atol=1e-12)
     q[5, 0] = np.inf
     with pytest.raises(InputError, match="infinite"):
-        vm.build_scene(paper_robot, WALL, run.t, q)
+        sc.build_scene(paper_robot, WALL, run.t, q)

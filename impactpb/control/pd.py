@@ -8,22 +8,17 @@ gains are elementwise products, full gain matrices a single matrix product.
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
-from impactpb.control.base import (
-    FloatArray,
-    Gain,
-    check_batch_size,
-    check_state_arrays,
-    infer_joint_count,
-    validate_gain,
-)
+from impactpb.control.arguments import FloatArray, infer_joint_count
+from impactpb.control.base import BaseController
+from impactpb.control.gains import Gain, validate_gain
+
+__all__ = ["PassivityPD"]
 
 
-class PassivityPD:
+class PassivityPD(BaseController):
     """PD feedback ``τ = −K_v Δq̇ − K_p Δq`` (eq. (20)); stateless.
 
     Attributes:
@@ -51,7 +46,7 @@ class PassivityPD:
 
         Raises:
             ConfigError: If a gain has the wrong size, is not finite, or is not
-                positive semidefinite (see :func:`impactpb.control.base.validate_gain`).
+                positive semidefinite (see :func:`impactpb.control.gains.validate_gain`).
         """
         self.n = infer_joint_count({"kv": kv, "kp": kp}, n, prefix)
         self.kv: Gain = validate_gain(kv, "kv", self.n, prefix)
@@ -64,56 +59,16 @@ class PassivityPD:
         if self.kv.diagonal is not None and self.kp.diagonal is not None:
             self._neg = (-self.kv.diagonal[None, :], -self.kp.diagonal[None, :])
 
-    def reset(self, batch_size: int) -> None:
-        """Nothing to forget (stateless); checks ``batch_size``."""
-        check_batch_size(batch_size)
-
-    def torque(
+    def _torque(
         self,
         s: FloatArray,
         q: FloatArray,
         v: FloatArray,
         q_d: FloatArray,
         v_d: FloatArray,
-    ) -> FloatArray:
-        """Feedback torque of eq. (20).
-
-        Args:
-            s: Phases ``(B,)`` [s] (unused by the PD, checked for shape).
-            q: Joint positions ``(B, n)`` [rad].
-            v: Joint velocities ``(B, n)`` [rad/s].
-            q_d: Desired positions ``(B, n)`` [rad].
-            v_d: Desired velocities ``(B, n)`` [rad/s].
-
-        Returns:
-            ``τ`` of shape ``(B, n)`` [N·m].
-
-        Raises:
-            ConfigError: If the shapes do not match.
-        """
-        _, q_a, v_a, qd_a, vd_a = check_state_arrays(self.n, s, q, v, q_d, v_d)
-        return self._torque(q_a, v_a, qd_a, vd_a)
-
-    def _torque(
-        self,
-        q: FloatArray,
-        v: FloatArray,
-        q_d: FloatArray,
-        v_d: FloatArray,
         out: FloatArray | None = None,
     ) -> FloatArray:
-        """Eq. (20) on checked float64 arrays (the body of :meth:`torque`).
-
-        Args:
-            q: Joint positions ``(B, n)`` [rad].
-            v: Joint velocities ``(B, n)`` [rad/s].
-            q_d: Desired positions ``(B, n)`` [rad].
-            v_d: Desired velocities ``(B, n)`` [rad/s].
-            out: Optional ``(B, n)`` array that receives ``τ`` (not aliasing the inputs).
-
-        Returns:
-            ``τ`` ``(B, n)`` [N·m] (``out`` when given).
-        """
+        """Eq. (20) on checked float64 arrays; the phases ``s`` are unused."""
         neg = self._neg
         if neg is None:
             tau_full = self.feedback(q - q_d, v - v_d)
@@ -166,9 +121,6 @@ class PassivityPD:
         tau += self.kp.apply(np.asarray(dq, dtype=np.float64))
         np.negative(tau, out=tau)
         return tau
-
-    def end_cycle(self, robots: NDArray[np.integer[Any]], cycle_time: FloatArray) -> None:
-        """Nothing to record (stateless)."""
 
     def __repr__(self) -> str:
         return f"PassivityPD(kv={self.kv.matrix.tolist()}, kp={self.kp.matrix.tolist()})"

@@ -141,10 +141,11 @@ Vec to_vec(const char* name, const In& a, size_t size) {
 class TickPlan {
  public:
   TickPlan(int n, double dt, double duration, long ticks, long log_every, double dip_margin,
-           double max_speed, double phase_min, In kv, In kp, In coefficients,
-           double ref_duration, In normal, In point)
+           double dip_safety, double max_speed, double phase_min, In kv, In kp,
+           In coefficients, double ref_duration, In normal, In point)
       : n(n), dt(dt), duration(duration), ticks(ticks), log_every(log_every),
-        dip_margin(dip_margin), max_speed(max_speed), phase_min(phase_min),
+        dip_margin(dip_margin), dip_safety(dip_safety), max_speed(max_speed),
+        phase_min(phase_min),
         ref_duration(ref_duration) {
     if (n < 1) throw nb::value_error("n: expected >= 1");
     if (log_every < 1) throw nb::value_error("log_every: expected >= 1");
@@ -255,7 +256,7 @@ class TickPlan {
   int n;
   double dt, duration;
   long ticks, log_every;
-  double dip_margin, max_speed, phase_min;
+  double dip_margin, dip_safety, max_speed, phase_min;
   Vec nkv, nkp;             // −K_v, −K_p (diagonals)
   std::array<Vec, 4> c;     // cubic coefficients, row r multiplies s^r
   Vec dc2, dc3, q_hold;     // 2 c2, 3 c3; q_r(Td + Ts)
@@ -395,7 +396,7 @@ class Kernel {
   // Python loop runs them; see impactpb.sim.kernel.RobotKernel.run_ticks.
   nb::tuple run_ticks(const TickPlan& p, TickLog& log, long k0, long k_end, Out q, Out v,
                       Out q1, Out v1, Out tip, Out tau, double t_last, double f0, double fd0,
-                      long row0) {
+                      double third0, long row0) {
     if (p.n != n_) throw nb::value_error("plan: built for another joint count");
     check_shape("q", q, 1, n_, "(1, n)");
     check_shape("v", v, 1, n_, "(1, n)");
@@ -416,7 +417,7 @@ class Kernel {
     if (row0 < 0 || static_cast<size_t>(row0 + logged) > log.cap)
       throw nb::value_error("log: not enough rows reserved");
     long k = k0, row = row0;
-    double f = f0, fd = fd0, vmax = std::numeric_limits<double>::quiet_NaN();
+    double f = f0, fd = fd0, third = third0, vmax = std::numeric_limits<double>::quiet_NaN();
     bool diverged = false;
     {
       nb::gil_scoped_release release;
@@ -456,15 +457,19 @@ class Kernel {
           const double a = std::abs(vn[i]);
           if (!(a <= vm) && !std::isnan(vm)) vm = a;
         }
-        // hermite_lower_bound(f, ḟ, f1, ḟ1, h) <= dip_margin (NaN: no dip), events.py
+        // hermite_lower_bound(f, ḟ, f1, ḟ1, h) <= dip_margin(third1, third, h, dip_margin)
+        // (NaN: no dip), impactpb/sim/hermite.py
+        const double third1 = (2.0 * (f - f1) + h * (fd + fd1)) / (h * h * h);
         if (!(std::isnan(f) || std::isnan(f1) || std::isnan(fd) || std::isnan(fd1))) {
+          const double change = std::isnan(third) ? std::abs(third1) : std::abs(third1 - third);
+          const double margin = p.dip_margin + (p.dip_safety * (h * h * h) / 64.0) * change;
           const double slope = std::max(-h * fd, 0.0) + std::max(h * fd1, 0.0);
           const double bound = std::min(f, f1) - (4.0 / 27.0) * slope;
-          if (bound <= p.dip_margin) break;  // the event path: Python runs this tick
+          if (bound <= margin) break;  // the event path: Python runs this tick
         }
         std::copy(qn, qn + n_, qs);
         std::copy(vn, vn + n_, vs);
-        f = f1, fd = fd1, vmax = vm;
+        f = f1, fd = fd1, third = third1, vmax = vm;
         if (log_row) ++row;
         ++k;
         if (!(vm <= p.max_speed && f1 - f1 == 0.0)) {  // _check_divergence
@@ -473,7 +478,7 @@ class Kernel {
         }
       }
     }
-    return nb::make_tuple(k, row - row0, vmax, f, fd, diverged);
+    return nb::make_tuple(k, row - row0, vmax, f, fd, third, diverged);
   }
 
   void tip(In q, In v, Out out) {
@@ -664,10 +669,11 @@ class Kernel {
 NB_MODULE(_kernel, m) {
   m.doc() = "Free-flight step of eq. (3) (ETDRK4 with damping, else RK4), tip kinematics.";
   nb::class_<TickPlan>(m, "TickPlan", "Constants of a run of native ticks (run_ticks).")
-      .def(nb::init<int, double, double, long, long, double, double, double, In, In, In, double,
-                    In, In>(),
+      .def(nb::init<int, double, double, long, long, double, double, double, double, In, In, In,
+                    double, In, In>(),
            nb::arg("n"), nb::arg("dt"), nb::arg("duration"), nb::arg("ticks"),
-           nb::arg("log_every"), nb::arg("dip_margin"), nb::arg("max_speed"),
+           nb::arg("log_every"), nb::arg("dip_margin"), nb::arg("dip_safety"),
+           nb::arg("max_speed"),
            nb::arg("phase_min"), nb::arg("kv"), nb::arg("kp"), nb::arg("coefficients"),
            nb::arg("ref_duration"), nb::arg("normal"), nb::arg("point"))
       .def("set_memory", &TickPlan::set_memory, nb::arg("alpha"), nb::arg("beta"),
@@ -698,9 +704,9 @@ NB_MODULE(_kernel, m) {
            nb::arg("k_end"), nb::arg("q").noconvert(), nb::arg("v").noconvert(),
            nb::arg("q1").noconvert(), nb::arg("v1").noconvert(), nb::arg("tip").noconvert(),
            nb::arg("tau").noconvert(), nb::arg("t_last"), nb::arg("f0"), nb::arg("fd0"),
-           nb::arg("row0"),
+           nb::arg("third0"), nb::arg("row0"),
            "Ticks k0 <= k < k_end of one robot under plan (see RobotKernel.run_ticks); "
-           "returns (k, rows, vmax, f, fd, diverged).")
+           "returns (k, rows, vmax, f, fd, third, diverged).")
       .def("tip", &Kernel::tip, nb::arg("q").noconvert(), nb::arg("v").noconvert(),
            nb::arg("out").noconvert(), "out = [x, xdot] (B, 6) of the tip frame at (q, v).");
 }

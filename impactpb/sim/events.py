@@ -1,33 +1,23 @@
-"""Impact event detection and location inside one integration sub-step.
+"""The first impact event of one robot inside one integration step.
 
 An impact is the signed distance ``f`` of the tip going from ``> 0`` to ``<= 0``
-with ``fdot = n . J qdot < 0``. Over one RK4 sub-step of length ``h``
-the simulator knows ``f`` and ``fdot`` at both ends; this module
+with ``fdot = n . J qdot < 0``. Over one step of length ``h`` the simulator knows ``f`` and
+``fdot`` at both ends; :func:`find_first_crossing` locates the *first* event of the step
+given a callback ``g(tau) -> (f, fdot)`` that re-integrates one step of length ``tau`` from
+the step start, so the located state is exactly what the integrator would produce for a step
+ending at the event. It splits the step at the critical points of the cubic Hermite
+interpolant of ``f`` (:mod:`~.hermite`), samples the true path where the interpolant comes
+within the step's dip margin of the surface (:func:`~.hermite.dip_margin`: the fixed margin
+plus the interpolant's estimated error, so a dip both ends of the step miss is searched at
+any step size) and finds roots with :func:`~.roots.brent_root`, snapped to the canonical
+time grid (:func:`~.roots.snap_root`).
 
-* bounds and evaluates the cubic Hermite interpolant of ``f`` built from those four
-  numbers (:func:`hermite_lower_bound`, :func:`hermite_critical_points`,
-  :func:`hermite_value`), which flags the *dip* case
-  where both ends are outside but the path goes inside in between;
-* finds roots with a bracketed Brent-Dekker solver (:func:`brent_root`) and snaps them to a
-  canonical grid of spacing ``grid_spacing(event_tol)`` (a power of two, 4.5e-13 s for
-  ``event_tol = 1e-12`` s) with :func:`snap_root`: the nearest grid point to the sign
-  change, so an event time depends on the trajectory only, not on the iterations that
-  found it (a batch and a single run agree even when round-off differs), with no bias
-  that would accumulate over a sequence of impacts;
-* locates the *first* event of a sub-step (:func:`find_first_crossing`) given a
-  callback ``g(tau) -> (f, fdot)`` that re-integrates one RK4 step of length ``tau``
-  from the sub-step start, so the located state is exactly what the integrator
-  would produce for a step ending at the event.
-
-Robots that just left the surface (after an impact or a release) start a sub-step
+Robots that just left the surface (after an impact or a release) start a step
 with ``f ~ 0``; their start is *unarmed*: an impact needs the path to have been
 outside by more than ``f_arm`` first, so round-off around ``f = 0`` never produces
 a spurious impact. An unarmed robot that goes back inside without ever exceeding
 ``f_arm`` never really left: that is reported as a *landing* (switch to contact
 without an impact).
-
-Everything here is plain float arithmetic on scalars, except the
-:func:`hermite_lower_bound` pre-filter, which is elementwise over a batch.
 """
 
 from __future__ import annotations
@@ -35,284 +25,14 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Literal
 
-import numpy as np
+from impactpb.sim.hermite import hermite_critical_points
+from impactpb.sim.roots import brent_root, grid_spacing, snap_root
 
-__all__ = [
-    "HERMITE_H1_MAX",
-    "Crossing",
-    "brent_root",
-    "find_first_crossing",
-    "grid_spacing",
-    "hermite_coefficients",
-    "hermite_critical_points",
-    "hermite_lower_bound",
-    "hermite_value",
-    "snap_root",
-]
-
-#: Largest value of the Hermite basis functions h10 = u(1-u)^2 and -h11 = u^2(1-u) on [0, 1].
-HERMITE_H1_MAX = 4.0 / 27.0
+__all__ = ["Crossing", "find_first_crossing"]
 
 GapFn = Callable[[float], tuple[float, float]]
-
-
-# ---------------------------------------------------------------------------------------------
-# Cubic Hermite interpolant of f over a step
-# ---------------------------------------------------------------------------------------------
-
-
-def hermite_coefficients(
-    f0: float, fd0: float, f1: float, fd1: float, h: float
-) -> tuple[float, float, float, float]:
-    """Coefficients of the cubic Hermite interpolant of f on a step.
-
-    With ``u = tau / h`` in ``[0, 1]`` the interpolant is
-    ``p(u) = a u^3 + b u^2 + c u + d`` with ``p(0) = f0``, ``p(1) = f1``,
-    ``p'(0) = h fd0``, ``p'(1) = h fd1``.
-
-    Args:
-        f0: Signed distance at the step start [m].
-        fd0: Its rate at the step start [m/s].
-        f1: Signed distance at the step end [m].
-        fd1: Its rate at the step end [m/s].
-        h: Step length [s], > 0.
-
-    Returns:
-        ``(a, b, c, d)`` [m].
-    """
-    m0 = h * fd0
-    m1 = h * fd1
-    a = 2.0 * f0 + m0 - 2.0 * f1 + m1
-    b = -3.0 * f0 - 2.0 * m0 + 3.0 * f1 - m1
-    return a, b, m0, f0
-
-
-def hermite_value(f0: float, fd0: float, f1: float, fd1: float, h: float, tau: float) -> float:
-    """Value of the cubic Hermite interpolant of f at ``tau`` in ``[0, h]``.
-
-    Args:
-        f0: Signed distance at the step start [m].
-        fd0: Its rate at the step start [m/s].
-        f1: Signed distance at the step end [m].
-        fd1: Its rate at the step end [m/s].
-        h: Step length [s], > 0.
-        tau: Time from the step start [s].
-
-    Returns:
-        The interpolated signed distance [m].
-    """
-    a, b, c, d = hermite_coefficients(f0, fd0, f1, fd1, h)
-    u = tau / h
-    return ((a * u + b) * u + c) * u + d
-
-
-def hermite_critical_points(
-    f0: float, fd0: float, f1: float, fd1: float, h: float
-) -> list[tuple[float, float, bool]]:
-    """Interior critical points of the cubic Hermite interpolant of f.
-
-    Args:
-        f0: Signed distance at the step start [m].
-        fd0: Its rate at the step start [m/s].
-        f1: Signed distance at the step end [m].
-        fd1: Its rate at the step end [m/s].
-        h: Step length [s], > 0.
-
-    Returns:
-        Sorted list of ``(tau [s], p(tau) [m], is_minimum)`` for the zeros of
-        ``p'`` strictly inside ``(0, h)``.
-    """
-    a, b, c, d = hermite_coefficients(f0, fd0, f1, fd1, h)
-    # p'(u) = 3a u^2 + 2b u + c
-    qa, qb, qc = 3.0 * a, 2.0 * b, c
-    roots: list[float] = []
-    scale = abs(qa) + abs(qb) + abs(qc)
-    if scale == 0.0:
-        return []
-    if abs(qa) <= 1e-14 * scale:
-        if qb != 0.0:
-            roots.append(-qc / qb)
-    else:
-        disc = qb * qb - 4.0 * qa * qc
-        if disc >= 0.0:
-            sq = math.sqrt(disc)
-            qq = -0.5 * (qb + math.copysign(sq, qb))
-            if qq != 0.0:
-                roots.extend((qq / qa, qc / qq))
-            else:  # qb = 0 and qc = 0: double root at u = 0
-                roots.append(0.0)
-    out: list[tuple[float, float, bool]] = []
-    for u in sorted(roots):
-        if 0.0 < u < 1.0:
-            curvature = 6.0 * a * u + 2.0 * b  # p''(u)
-            value = ((a * u + b) * u + c) * u + d
-            out.append((u * h, value, curvature > 0.0))
-    return out
-
-
-def hermite_lower_bound(f0: Any, fd0: Any, f1: Any, fd1: Any, h: float) -> Any:
-    """A cheap lower bound of the cubic Hermite interpolant of f on the step.
-
-    Uses ``0 <= h00, h01 <= 1`` with ``h00 + h01 = 1`` and ``0 <= h10, -h11 <= 4/27``:
-    ``p >= min(f0, f1) - 4/27 (max(-h fd0, 0) + max(h fd1, 0))``. When the bound is
-    above the dip margin, the step cannot hold a dip and no further work is needed.
-    Elementwise: floats or (B,) arrays of a batch.
-
-    Args:
-        f0: Signed distance at the step start [m].
-        fd0: Its rate at the step start [m/s].
-        f1: Signed distance at the step end [m].
-        fd1: Its rate at the step end [m/s].
-        h: Step length [s], > 0.
-
-    Returns:
-        The lower bound [m] (NaN where an input is NaN).
-    """
-    slope = np.maximum(-h * np.asarray(fd0), 0.0) + np.maximum(h * np.asarray(fd1), 0.0)
-    return np.minimum(f0, f1) - HERMITE_H1_MAX * slope
-
-
-# ---------------------------------------------------------------------------------------------
-# Bracketed root finding
-# ---------------------------------------------------------------------------------------------
-
-
-def brent_root(
-    fun: Callable[[float], float],
-    a: float,
-    b: float,
-    fa: float,
-    fb: float,
-    xtol: float,
-    maxiter: int = 200,
-) -> tuple[float, float, float, float]:
-    """Bracketed root of a scalar function by the Brent-Dekker method.
-
-    The bracket is kept throughout: the result is the two final bracket ends, one
-    with ``fun > 0`` and one with ``fun <= 0``, at most ``xtol`` apart (or a point
-    where ``fun == 0`` exactly, returned on the ``<= 0`` side).
-
-    Args:
-        fun: The function, evaluated at ``tau`` [s].
-        a: One bracket end.
-        b: The other bracket end.
-        fa: ``fun(a)``.
-        fb: ``fun(b)``; ``fa`` and ``fb`` must have opposite signs in the sense
-            ``(fa > 0) != (fb > 0)``.
-        xtol: Absolute tolerance on the bracket width [s], > 0.
-        maxiter: Iteration cap (bisection guarantees ``log2(|b-a|/xtol)`` suffice).
-
-    Returns:
-        ``(x_pos, f_pos, x_neg, f_neg)``: the bracket end with ``fun > 0`` and the one
-        with ``fun <= 0``, with their values.
-
-    Raises:
-        ValueError: If ``fa`` and ``fb`` do not bracket a sign change or ``xtol <= 0``.
-    """
-    if (fa > 0.0) == (fb > 0.0):
-        raise ValueError(f"brent_root: no sign change, f({a}) = {fa}, f({b}) = {fb}")
-    if not xtol > 0.0:
-        raise ValueError(f"brent_root: xtol must be > 0, got {xtol}")
-    # Classic zeroin (Brent 1973): b is the best estimate, c the contrapoint.
-    c, fc = a, fa
-    d = e = b - a
-    for _ in range(maxiter):
-        if (fb > 0.0) == (fc > 0.0):
-            c, fc = a, fa
-            d = e = b - a
-        if abs(fc) < abs(fb):
-            a, fa = b, fb
-            b, fb = c, fc
-            c, fc = a, fa
-        tol = 0.5 * xtol
-        m = 0.5 * (c - b)
-        if abs(m) <= tol or fb == 0.0:
-            break
-        if abs(e) >= tol and abs(fa) > abs(fb):
-            s = fb / fa
-            if a == c:  # secant
-                p = 2.0 * m * s
-                qq = 1.0 - s
-            else:  # inverse quadratic interpolation
-                qa_ = fa / fc
-                r = fb / fc
-                p = s * (2.0 * m * qa_ * (qa_ - r) - (b - a) * (r - 1.0))
-                qq = (qa_ - 1.0) * (r - 1.0) * (s - 1.0)
-            if p > 0.0:
-                qq = -qq
-            else:
-                p = -p
-            if 2.0 * p < min(3.0 * m * qq - abs(tol * qq), abs(e * qq)):
-                e, d = d, p / qq
-            else:
-                d = e = m
-        else:
-            d = e = m
-        a, fa = b, fb
-        b = b + (d if abs(d) > tol else math.copysign(tol, m))
-        fb = fun(b)
-    if fb > 0.0:
-        return b, fb, c, fc
-    return c, fc, b, fb
-
-
-def grid_spacing(xtol: float) -> float:
-    """The canonical grid of event times: the largest power of two <= xtol / 2 [s]."""
-    return 2.0 ** math.floor(math.log2(0.5 * xtol))
-
-
-def snap_root(
-    fun: Callable[[float], float],
-    x_pos: float,
-    x_neg: float,
-    spacing: float,
-    limit: float = math.inf,
-) -> float:
-    """Canonical root: the grid point ``j * spacing`` nearest to the sign change of ``fun``.
-
-    Given a bracket from :func:`brent_root` (``fun(x_pos) > 0 >= fun(x_neg)``, ``x_pos <
-    x_neg``, a few grid steps wide), bisect on the grid indices to the two neighbours
-    ``fun(j s) > 0 >= fun((j + 1) s)`` and return the one where ``|fun|`` is smaller. The
-    result depends on the values of ``fun`` at grid points only, not on the path Brent's
-    iterations took, so two runs whose functions differ by round-off return the same time
-    (unless the root is within round-off of a grid point or of a cell midpoint), and the
-    rounding is unbiased, so a sequence of events does not drift one way. The result is
-    within ``spacing`` of the true root (half of it for a locally linear ``fun``).
-
-    Args:
-        fun: The function of ``tau`` [s].
-        x_pos: Bracket end with ``fun > 0``, left of ``x_neg``.
-        x_neg: Bracket end with ``fun <= 0``.
-        spacing: Grid spacing [s] (see :func:`grid_spacing`).
-        limit: Largest admissible result [s] (the end of the step).
-
-    Returns:
-        The grid point [s], or ``x_neg`` itself when the grid cannot be used: a reversed
-        bracket, a sign pattern that is not a single crossing, or a grid point beyond
-        ``limit``.
-    """
-    if not x_pos < x_neg:
-        return x_neg
-    lo = math.floor(x_pos / spacing)  # fun(lo * spacing) > 0 expected (left of x_pos)
-    hi = math.ceil(x_neg / spacing)  # fun(hi * spacing) <= 0 expected (right of x_neg)
-    if hi * spacing > limit or lo < 0:
-        return x_neg
-    f_lo = fun(lo * spacing)
-    if lo * spacing > x_pos or f_lo <= 0.0:
-        return x_neg
-    f_hi = fun(hi * spacing)
-    if hi * spacing < x_neg or f_hi > 0.0:
-        return x_neg
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        f_mid = fun(mid * spacing)
-        if f_mid > 0.0:
-            lo, f_lo = mid, f_mid
-        else:
-            hi, f_hi = mid, f_mid
-    return lo * spacing if abs(f_lo) < abs(f_hi) else hi * spacing
 
 
 # ---------------------------------------------------------------------------------------------
@@ -397,7 +117,8 @@ class _Search:
             return None
         if a_out:
             if b.f <= 0.0:
-                crit = self.crit(a, b)
+                # critical points within xtol of an end would split off the same segment
+                crit = [c for c in self.crit(a, b) if a.tau + self.xtol < c[0] < b.tau - self.xtol]
                 if crit:
                     # Non-monotone interpolant: split at its critical points so the root
                     # found is the first one.

@@ -26,24 +26,20 @@ Termination: each pass of the loop either finishes the step or consumes an event
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 
 from impactpb.impact import ImpactResult
 from impactpb.sim.contact import ContactDynamics
-from impactpb.sim.events import (
-    brent_root,
-    find_first_crossing,
-    grid_spacing,
-    hermite_critical_points,
-    hermite_lower_bound,
-    snap_root,
-)
+from impactpb.sim.events import find_first_crossing
+from impactpb.sim.hermite import hermite_critical_points, hermite_lower_bound
 from impactpb.sim.kernel import RobotKernel
 from impactpb.sim.kinematics import TipGap
 from impactpb.sim.plant import Plant
+from impactpb.sim.roots import brent_root, grid_spacing, snap_root
 from impactpb.sim.settings import SimSettings
 
 __all__ = ["ContactStart", "Drift", "Event", "HybridStepper", "Impact", "Release"]
@@ -99,6 +95,35 @@ def _has_dip(f0: float, fd0: float, f1: float, fd1: float, h: float, margin: flo
         is_min and value <= margin
         for _, value, is_min in hermite_critical_points(f0, fd0, f1, fd1, h)
     )
+
+
+@dataclass
+class _Walk:
+    """Progress of one robot through one step: elapsed time, events, the current gap."""
+
+    t0: float
+    h: float
+    gaps: tuple[float, float, float, float]
+    margin: float
+    q_out: FloatArray
+    v_out: FloatArray
+    events: list[Event] = field(default_factory=list)
+    elapsed: float = 0.0
+    count: int = 0  # events so far in this step
+    forced: bool = False  # the chatter limit forces contact for the rest of the step
+    f0: float = math.nan
+    fd0: float = math.nan
+
+    def __post_init__(self) -> None:
+        self.f0, self.fd0 = self.gaps[0], self.gaps[1]
+
+    def finish(
+        self, q: FloatArray, v: FloatArray, gap: tuple[float, float]
+    ) -> tuple[float, float]:
+        """The step is done at state ``(q, v)``: copy it out, return its ``(f, ḟ)``."""
+        self.q_out[:] = q
+        self.v_out[:] = v
+        return gap
 
 
 class HybridStepper:
@@ -161,6 +186,7 @@ class HybridStepper:
         q_out: FloatArray,
         v_out: FloatArray,
         gaps: tuple[float, float, float, float],
+        margin: float,
     ) -> tuple[float, float, list[Event]]:
         """Integrate robot ``i`` over ``[t0, t0 + h]`` with its events.
 
@@ -175,80 +201,78 @@ class HybridStepper:
                 state at ``t0 + h`` [rad].
             v_out: Same for the velocities [rad/s].
             gaps: ``(f, ḟ)`` at the start and at the free end state [m], [m/s].
+            margin: The step's dip margin [m] (:func:`~.hermite.dip_margin`).
 
         Returns:
             ``(f [m], ḟ [m/s])`` at the end of the step and the events, in time order.
         """
-        st = self.settings
-        q, v = self._q[0], self._v[0]
-        q[:] = q0
-        v[:] = v0
+        self._q[0] = q0
+        self._v[0] = v0
         self._tau[0] = tau
-        qo, vo = self._qo[0], self._vo[0]
-        qo[:] = q_out
-        vo[:] = v_out
-        events: list[Event] = []
-        elapsed = 0.0
+        self._qo[0] = q_out
+        self._vo[0] = v_out
+        walk = _Walk(t0, h, gaps, margin, q_out, v_out)
         fresh = not self.in_contact[i]
-        f0, fd0 = gaps[0], gaps[1]
-        count = 0
-        forced = False
         while True:
-            rem = h - elapsed
             if self.in_contact[i]:
-                done, step_elapsed, gap = self._contact_step(i, t0 + elapsed, rem, forced, events)
-                if done:
-                    q_out[:] = q
-                    v_out[:] = v
-                    return gap[0], gap[1], events
-                elapsed += step_elapsed
-                count += 1
-                forced = count >= st.chatter_limit
-                fresh = False
-                f0, fd0 = gap
-                if h - elapsed <= 0.0:
-                    q_out[:] = q
-                    v_out[:] = v
-                    return f0, fd0, events
-                continue
-
-            # ---- free flight
-            if fresh:
-                f1, fd1 = gaps[2], gaps[3]
+                end = self._contact_part(i, walk)
             else:
-                f1, fd1 = self._free(rem)
+                end = self._free_part(i, walk, fresh)
             fresh = False
-            armed = bool(self.armed[i])
-            if armed and f1 > 0.0 and not _has_dip(f0, fd0, f1, fd1, rem, st.dip_margin):
-                q_out[:] = qo
-                v_out[:] = vo
-                return f1, fd1, events
-            cross = find_first_crossing(
-                self._sample, rem, f0, fd0, f1, fd1, armed,
-                margin=st.dip_margin, f_arm=st.arm_height, xtol=st.event_tol,
-            )
-            self.evaluations += cross.evaluations
-            if cross.kind == "none":
-                if not armed and f1 > st.arm_height:
-                    self.armed[i] = True
-                q_out[:] = qo
-                v_out[:] = vo
-                return f1, fd1, events
-            tau_e = cross.tau
-            if tau_e > 0.0:
-                self._sample(tau_e)
-                q[:] = self._qs[0]
-                v[:] = self._vs[0]
-            count += 1
-            limit = forced or count >= st.chatter_limit
-            self._event(i, t0 + elapsed + tau_e, cross.kind, limit, events)
-            elapsed += tau_e
-            forced = limit
-            f0, fd0 = self.gap.one(q, v)
-            if h - elapsed <= 0.0:
-                q_out[:] = q
-                v_out[:] = v
-                return f0, fd0, events
+            if end is not None:
+                return end[0], end[1], walk.events
+
+    def _contact_part(self, i: int, walk: _Walk) -> tuple[float, float] | None:
+        """Sustained contact from the walk's time on; ``(f, ḟ)`` when the step is done."""
+        q, v = self._q[0], self._v[0]
+        done, elapsed, gap = self._contact_step(
+            i, walk.t0 + walk.elapsed, walk.h - walk.elapsed, walk.forced, walk.events
+        )
+        if not done:
+            walk.elapsed += elapsed
+            walk.count += 1
+            walk.forced = walk.count >= self.settings.chatter_limit
+            walk.f0, walk.fd0 = gap
+        if done or walk.h - walk.elapsed <= 0.0:
+            return walk.finish(q, v, gap)
+        return None
+
+    def _free_part(self, i: int, walk: _Walk, fresh: bool) -> tuple[float, float] | None:
+        """Free flight from the walk's time to its first event (handled) or the step end.
+
+        ``fresh``: the loop's free step of the whole length is still valid (no event yet).
+        Returns ``(f, ḟ)`` when the step is done.
+        """
+        st = self.settings
+        rem = walk.h - walk.elapsed
+        f1, fd1 = (walk.gaps[2], walk.gaps[3]) if fresh else self._free(rem)
+        armed = bool(self.armed[i])
+        end = (self._qo[0], self._vo[0], (f1, fd1))
+        if armed and f1 > 0.0 and not _has_dip(walk.f0, walk.fd0, f1, fd1, rem, walk.margin):
+            return walk.finish(*end)
+        cross = find_first_crossing(
+            self._sample, rem, walk.f0, walk.fd0, f1, fd1, armed,
+            margin=walk.margin, f_arm=st.arm_height, xtol=st.event_tol,
+        )
+        self.evaluations += cross.evaluations
+        if cross.kind == "none":
+            if not armed and f1 > st.arm_height:
+                self.armed[i] = True
+            return walk.finish(*end)
+        q, v = self._q[0], self._v[0]
+        if cross.tau > 0.0:
+            self._sample(cross.tau)
+            q[:] = self._qs[0]
+            v[:] = self._vs[0]
+        walk.count += 1
+        limit = walk.forced or walk.count >= st.chatter_limit
+        self._event(i, walk.t0 + walk.elapsed + cross.tau, cross.kind, limit, walk.events)
+        walk.elapsed += cross.tau
+        walk.forced = limit
+        walk.f0, walk.fd0 = self.gap.one(q, v)
+        if walk.h - walk.elapsed <= 0.0:
+            return walk.finish(q, v, (walk.f0, walk.fd0))
+        return None
 
     def _event(self, i: int, t_e: float, kind: str, limit: bool, events: list[Event]) -> None:
         """Handle a located impact or landing at the sub-interval start state (in place)."""

@@ -45,11 +45,14 @@ except ImportError as err:  # pragma: no cover - depends on the installation
 if TYPE_CHECKING:  # pragma: no cover
     from impactpb.robot import Robot
 
-__all__ = ["RobotKernel", "TickLog", "TickPlan"]
+__all__ = ["BACKEND", "RobotKernel", "TickLog", "TickPlan"]
+
+#: ``Trajectory.meta["backend"]``: what integrates the free flight.
+BACKEND = "impactpb.sim._kernel (RK4; ETDRK4 with joint damping)"
 
 # TickPlan (the extension's): constants of a run of native ticks (RobotKernel.run_ticks),
-# TickPlan(n, dt, duration, ticks, log_every, dip_margin, max_speed, phase_min, kv, kp,
-# coefficients, ref_duration, normal, point), plus set_memory(alpha, beta, dt, horizon,
+# TickPlan(n, dt, duration, ticks, log_every, dip_margin, dip_safety, max_speed, phase_min,
+# kv, kp, coefficients, ref_duration, normal, point), plus set_memory(alpha, beta, dt, horizon,
 # *CycleMemory.robot_buffers) for the repetitive controller. TickLog: the recorder's row
 # buffers of robot 0, TickLog(n, *Recorder.tick_buffers()).
 
@@ -173,19 +176,20 @@ class RobotKernel:
         tip: np.ndarray,
         tau: np.ndarray,
         t_last: float,
-        gap: tuple[float, float],
+        gap: tuple[float, float, float],
         row0: int,
-    ) -> tuple[int, int, float, float, float, bool]:
+    ) -> tuple[int, int, float, tuple[float, float, float], bool]:
         """Control ticks ``k0 <= k < k_end`` of one robot, each as the simulation loop runs it.
 
         For the shipped PD (20) or repetitive controller (32)-(33) with diagonal gains, the
         cubic reference and a plane (``plan``), one step per tick: the phase
         ``s = k·dt − t_last``, ``q_d, q̇_d``, the torque (and the repetitive controller's
-        record writes into its :class:`~impactpb.control.repetitive.CycleMemory`), the tick
+        record writes into its :class:`~impactpb.control.cycle_memory.CycleMemory`), the tick
         row at ``row0, row0 + 1, …`` when ``k % log_every == 0``, the step, the tip gap and
         the divergence test. It stops *before* committing a tick whose step may hold an event
-        (the Hermite dip test of :func:`~impactpb.sim.events.hermite_lower_bound`), or whose
-        phase the reference rejects, and *after* a tick that diverged.
+        (:func:`~impactpb.sim.hermite.hermite_lower_bound` within the step's
+        :func:`~impactpb.sim.hermite.dip_margin`), or whose phase the reference rejects, and
+        *after* a tick that diverged.
 
         Args:
             plan: The run's constants (:data:`TickPlan`).
@@ -197,16 +201,18 @@ class RobotKernel:
             tip: Scratch (1, 6).
             tau: (1, n): receives the torque of the latest tick.
             t_last: Time of the latest impact [s].
-            gap: ``(f, ḟ)`` at the state [m, m/s].
+            gap: ``(f, ḟ, third)`` at the state [m, m/s] and the
+                :func:`~impactpb.sim.hermite.hermite_third` of the step that ended there
+                [m/s³] (NaN: none usable).
             row0: Recorder row of the first logged tick.
 
         Returns:
-            ``(k, rows, vmax, f, ḟ, diverged)``: the first tick not run (Python runs it
+            ``(k, rows, vmax, gap, diverged)``: the first tick not run (Python runs it
             next), the rows written, max |q̇| of the latest committed step (NaN if none),
-            the gap at the state, and whether the latest committed tick diverged.
+            ``(f, ḟ, third)`` at the state, and whether the latest committed tick diverged.
         """
         q, v, q1, v1 = state
-        k, rows, vmax, f, fd, diverged = self._kernel.run_ticks(
-            plan, log, k0, k_end, q, v, q1, v1, tip, tau, t_last, gap[0], gap[1], row0
+        k, rows, vmax, f, fd, third, diverged = self._kernel.run_ticks(
+            plan, log, k0, k_end, q, v, q1, v1, tip, tau, t_last, *gap, row0
         )
-        return int(k), int(rows), float(vmax), float(f), float(fd), bool(diverged)
+        return int(k), int(rows), float(vmax), (float(f), float(fd), float(third)), bool(diverged)

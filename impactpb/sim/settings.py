@@ -71,6 +71,10 @@ class SimSettings:
             > 0 and < ``dip_margin``.
         progress_interval: Simulated time [s] between two calls of the progress callback,
             > 0.
+        accuracy: ``"warn"`` or ``"strict"``: what an integration-error estimate above its
+            tolerance does (:mod:`~.accuracy`): the trajectory's ``meta["accuracy"]["ok"]``
+            is False either way; strict makes the run a
+            :class:`~impactpb.errors.SimulationError` (with the trajectory).
         native_ticks: Let the compiled kernel run the event-free control ticks of an
             eligible run (one robot, ``substeps == 1``, the shipped
             :class:`~impactpb.control.PassivityPD` or
@@ -93,6 +97,7 @@ class SimSettings:
     dip_margin: float = 1e-10
     arm_height: float = 1e-12
     progress_interval: float = 0.1
+    accuracy: str = "warn"
     native_ticks: bool = True
 
     def __post_init__(self) -> None:
@@ -130,6 +135,10 @@ class SimSettings:
             "progress_interval",
             _number(self.progress_interval, "sim.progress_interval", positive=True, unit=" [s]"),
         )
+        if self.accuracy not in ("warn", "strict"):
+            raise ConfigError(
+                "sim.accuracy", f"expected 'warn' or 'strict', got {self.accuracy!r}"
+            )
         if not isinstance(self.native_ticks, (bool, np.bool_)):
             raise ConfigError(
                 "sim.native_ticks", f"expected true or false, got {self.native_ticks!r}"

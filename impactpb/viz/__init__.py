@@ -2,9 +2,10 @@
 
 - :mod:`impactpb.viz.plots`: the paper's Fig. 5/6-style figures, per-cycle and batch
   summaries, :func:`write_figures` for ``DIR/figures/*.png``.
+- :mod:`impactpb.viz.scene`: the meshcat content of a run (:func:`build_scene`: robots,
+  surface, paths, impacts, animation frames), built without a server.
 - :mod:`impactpb.viz.meshcat`: :func:`write_scene_html` (self-contained, offline
   ``scene.html`` with the run animated) and :class:`LiveViewer` (a meshcat server).
-- :mod:`impactpb.viz.scene`: the meshcat geometry both are built from.
 
 The names below are loaded on first use, so ``import impactpb.viz`` stays cheap and
 matplotlib/meshcat are imported only by the code that needs them.
@@ -16,7 +17,7 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
-    from impactpb.viz.meshcat import LiveViewer, build_scene, scene_html, write_scene_html
+    from impactpb.viz.meshcat import LiveViewer, scene_html, write_scene_html
     from impactpb.viz.plots import (
         cycle_max_errors,
         plot_batch_summary,
@@ -26,10 +27,11 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
         plot_tracking_errors,
         write_figures,
     )
+    from impactpb.viz.scene import build_scene
 
 _EXPORTS = {
     "LiveViewer": "impactpb.viz.meshcat",
-    "build_scene": "impactpb.viz.meshcat",
+    "build_scene": "impactpb.viz.scene",
     "scene_html": "impactpb.viz.meshcat",
     "write_scene_html": "impactpb.viz.meshcat",
     "cycle_max_errors": "impactpb.viz.plots",

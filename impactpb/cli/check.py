@@ -1,0 +1,139 @@
+"""``impactpb check CONFIG``: validate a config and design its reference, without simulating.
+
+Prints the robot, the surface, the reference design with its conditions (12)-(14), the
+controller and the feasibility of the initial state, then ``ok: the config is valid``.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from impactpb.cli.exit_codes import EXIT_OK
+
+if TYPE_CHECKING:  # pragma: no cover - typing only
+    from impactpb.config import BuiltExperiment
+    from impactpb.robot import Robot
+
+__all__ = ["check_command", "format_vector"]
+
+
+def format_vector(values: Any, digits: int = 4) -> str:
+    """A short numeric vector: ``[0.1234, -2.5]`` (round-off zeros print as 0)."""
+    a = np.atleast_1d(np.asarray(values, dtype=float)).ravel()
+    scale = float(np.max(np.abs(a))) if a.size and np.all(np.isfinite(a)) else 0.0
+    a = np.where(np.abs(a) <= 1e-12 * scale, 0.0, a)  # round-off zeros print as 0
+    return "[" + ", ".join(f"{x:.{digits}g}" for x in a) + "]"
+
+
+def _describe_surface(spec: dict[str, Any]) -> str:
+    """One line for a surface's ``describe()`` spec, composites spelled out."""
+    kind = spec.get("type")
+    if kind in ("union", "intersection"):
+        return f"{kind} of " + ", ".join(_describe_surface(p) for p in spec["parts"])
+    if kind == "inverted":
+        return f"inverted {_describe_surface(spec['surface'])}"
+    fields = ", ".join(f"{k} {format_vector(v) if isinstance(v, list) else v}"
+                       for k, v in spec.items() if k != "type" and v is not None)
+    return f"{kind} ({fields})"
+
+
+def _describe_controller(c: dict[str, Any]) -> str:
+    """One line for a controller config (its ``model_dump()``), gains with units."""
+    kind = c.get("type")
+    if kind == "none":
+        return "none (tau = 0)"
+    text = f"{kind}, kv = {c['kv']} N·m·s/rad, kp = {c['kp']} N·m/rad"
+    if kind == "repetitive":
+        text += f", alpha = {c['alpha']:g} 1/s, beta = {c['beta']:g} N·m·s/rad"
+    return text
+
+
+def _ignored_dynamics(robot: Any) -> list[str]:
+    """``ignored: ...`` lines for what the robot description carries but impactpb ignores."""
+    lines = []
+    for joint_id, (name, value) in enumerate(zip(robot.joint_names, robot.urdf_friction), 1):
+        if value != 0.0:
+            # JointModelPX/PY/PZ/PrismaticUnaligned (planar joints are rejected at load)
+            prismatic = robot.model.joints[joint_id].shortname().startswith("JointModelP")
+            unit = "N" if prismatic else "N·m"
+            lines.append(f"ignored: {name} friction {float(value)} {unit} "
+                         "(Coulomb friction is not modelled)")
+    return lines
+
+
+def _print_robot(robot: Robot) -> None:
+    """The robot, its joint dynamics and what of its description is ignored."""
+    print(f"robot: {robot.name}, n = {robot.n}, tip frame {robot.tip_frame!r}, "
+          f"gravity {format_vector(robot.gravity)} m/s^2")
+    print(f"joints: damping D = {format_vector(robot.damping)} N·m·s/rad, armature "
+          f"{format_vector(robot.armature)} kg·m^2")
+    for line in _ignored_dynamics(robot):
+        print(line)
+
+
+def _print_reference(built: BuiltExperiment) -> None:
+    """The reference design: impact point and velocity (12), stroke, c_wmax (13), c_v (14)."""
+    design = built.design
+    ref = built.experiment.config.reference
+    if design is None or ref is None:
+        print("reference: none (passive run)")
+        return
+    print(f"reference: cubic, Td = {ref.period:g} s, Ts = {ref.overrun:g} s, "
+          f"phi_hat {ref.phi_hat if isinstance(ref.phi_hat, str) else 'given'}")
+    print(f"  impact point {format_vector(design.impact_point)} m at q_r(0) = q_r(Td) = "
+          f"{format_vector(design.q_impact)} rad")
+    print(f"  impact velocity: tip {format_vector(design.impact_velocity)} m/s, normal speed "
+          f"{design.normal_impact_speed:.4g} m/s into the surface, "
+          f"{design.normal_exit_speed:.4g} m/s out after it (eq. 12)")
+    print(f"  q_r'(Td) = {format_vector(design.v_pre)} rad/s, "
+          f"q_r'(0) = {format_vector(design.v_post)} rad/s")
+    print(f"  stroke: the tip travels {design.max_travel:.4g} m from the surface "
+          f"(at s = {design.max_travel_phase:.4g} s), min f on (0, Td) "
+          f"{design.min_distance_free:.3g} m")
+    print(f"  conditions: c_wmax = {design.c_wmax:.4g} (eq. 13), "
+          f"c_v = {design.c_v:.4g} 1/s (eq. 14)")
+
+
+def _print_initial(built: BuiltExperiment) -> None:
+    """The initial state and its tip signed distance f [m] (feasible: on the free side)."""
+    q0 = np.asarray(built.initial.q)
+    v0 = np.asarray(built.initial.v)
+    dist = np.asarray(built.initial_distance)
+    if dist.size == 1:
+        print(f"initial: q(0) = {format_vector(q0.reshape(-1))} rad, "
+              f"v(0) = {format_vector(v0.reshape(-1))} rad/s")
+        print(f"  tip signed distance f = {float(dist[0]):.6g} m: feasible (free side)")
+    else:
+        print(f"initial: batch of {dist.size} robots, tip signed distance f in "
+              f"[{dist.min():.4g}, {dist.max():.4g}] m: all feasible (free side)")
+
+
+def check_command(args: argparse.Namespace) -> int:
+    """Run ``impactpb check``: build the experiment and print what it is made of.
+
+    Raises:
+        InputError: The config is invalid, its reference infeasible, or its initial state
+            inside the surface (exit code 2).
+    """
+    from impactpb.config import load_experiment
+
+    exp = load_experiment(args.config, overrides=args.overrides)
+    built = exp.build()
+    cfg = exp.config
+    shipped = "" if Path(args.config).exists() else f", shipped: {exp.source}"
+    print(f"config: {args.config} (name {exp.name}{shipped})")
+    _print_robot(built.robot)
+    print(f"surface: {_describe_surface(built.surface.describe())}")
+    print(f"impact: restitution e = {cfg.impact.restitution:g}")
+    _print_reference(built)
+    print(f"controller: {_describe_controller(cfg.controller.model_dump())}")
+    _print_initial(built)
+    s = cfg.sim
+    print(f"sim: duration {s.duration:g} s, control rate {s.control_rate:g} Hz, "
+          f"{s.substeps} RK4 substep(s) per tick")
+    print("ok: the config is valid")
+    return EXIT_OK

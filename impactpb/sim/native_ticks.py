@@ -1,0 +1,92 @@
+"""Native ticks: when the compiled kernel may run whole control ticks of a run.
+
+For one robot with one step per tick, the shipped :class:`~impactpb.control.PassivityPD` or
+:class:`~impactpb.control.RepetitiveController` with diagonal gains, a
+:class:`~impactpb.reference.CubicImpactReference` and a :class:`~impactpb.surfaces.Plane`
+(``SimSettings.native_ticks``, on by default), the simulation loop hands each run of ticks in
+free flight (armed, not in contact) up to the next progress report to one
+:meth:`~impactpb.sim.kernel.RobotKernel.run_ticks` call, which does per tick what the Python
+tick does, with the same float operations, and stops before a tick whose step may hold an
+event; that tick runs in Python. The first tick always runs in Python (the output shape
+checks). Other runs take the Python tick throughout.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from impactpb.control import Controller, PassivityPD, RepetitiveController
+from impactpb.reference import PHASE_TOL, CubicImpactReference, Reference
+from impactpb.sim.hermite import DIP_SAFETY
+from impactpb.sim.kernel import TickPlan
+from impactpb.sim.settings import SimSettings
+from impactpb.surfaces import Plane, Surface
+
+__all__ = ["NATIVE_TICKS_MAX", "native_plan", "native_ticks_end"]
+
+#: Most control ticks of one native-ticks kernel call (about 30 ms of a 2-link arm): the
+#: GIL-free call delays signal handlers (Ctrl-C) at most that long.
+NATIVE_TICKS_MAX = 10_000
+
+
+def native_plan(
+    settings: SimSettings,
+    controller: Controller,
+    reference: Reference | None,
+    surface: Surface,
+    n: int,
+    batch_size: int,
+) -> TickPlan | None:
+    """The kernel's plan when the compiled ticks can run this run, else None.
+
+    Eligible: ``settings.native_ticks``, one robot, one step per tick, exactly the shipped
+    PassivityPD or RepetitiveController with diagonal gains, a CubicImpactReference and a
+    Plane (what :meth:`~impactpb.sim.kernel.RobotKernel.run_ticks` reproduces operation for
+    operation).
+    """
+    st, ctrl, ref = settings, controller, reference
+    if not (st.native_ticks and batch_size == 1 and st.substeps == 1):
+        return None
+    if type(ref) is not CubicImpactReference or type(surface) is not Plane:
+        return None
+    if type(ctrl) is not PassivityPD and type(ctrl) is not RepetitiveController:
+        return None
+    kv, kp = ctrl.kv.diagonal, ctrl.kp.diagonal
+    if kv is None or kp is None:
+        return None
+    plan = TickPlan(
+        n, st.dt, st.duration, st.n_ticks, st.log_every, st.dip_margin, DIP_SAFETY,
+        st.max_speed, -PHASE_TOL, np.ascontiguousarray(kv, dtype=np.float64),
+        np.ascontiguousarray(kp, dtype=np.float64),
+        np.ascontiguousarray(ref.coefficients, dtype=np.float64), ref.duration,
+        np.ascontiguousarray(surface.normal_vector), np.ascontiguousarray(surface.point),
+    )
+    if isinstance(ctrl, RepetitiveController):
+        mem = ctrl.cycle_memory
+        plan.set_memory(ctrl.alpha, ctrl.beta, mem.dt, mem.horizon, *mem.robot_buffers)
+    return plan
+
+
+def native_ticks_end(k: int, ticks: int, dt: float, report_due: float | None) -> int:
+    """The end tick (exclusive) of a native-ticks call from tick ``k``.
+
+    At most ``NATIVE_TICKS_MAX`` ticks (Python sees signals between calls) and, with a
+    progress report due at ``report_due`` [s], the first tick after ``k`` at or past it.
+
+    Args:
+        k: First tick of the call.
+        ticks: Ticks of the run.
+        dt: Control period [s].
+        report_due: Simulated time of the next progress report [s], or None.
+    """
+    limit = min(ticks, k + NATIVE_TICKS_MAX)
+    if report_due is None:
+        return limit
+    k_end = min(limit, max(k + 1, math.ceil(report_due / dt)))
+    while k_end > k + 1 and (k_end - 1) * dt >= report_due:
+        k_end -= 1
+    while k_end < limit and k_end * dt < report_due:
+        k_end += 1
+    return k_end

@@ -1,0 +1,116 @@
+"""Time-series figures of one robot: joint tracking (Fig. 5 style) and tracking errors."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy.typing as npt
+from matplotlib.figure import Figure
+
+from impactpb.viz.plots.inputs import check_series, check_times, impact_times
+from impactpb.viz.plots.style import (
+    ACTUAL,
+    DESIRED,
+    JOINT_COLORS,
+    joint_labels,
+    mark_impacts,
+    new_figure,
+)
+
+__all__ = ["plot_joint_tracking", "plot_tracking_errors"]
+
+
+def plot_joint_tracking(
+    t: npt.ArrayLike,
+    q: npt.ArrayLike,
+    q_d: npt.ArrayLike | None = None,
+    impact_t: npt.ArrayLike | None = None,
+    joint_names: Sequence[str] | None = None,
+    title: str | None = None,
+) -> Figure:
+    """Each joint's angle against the desired one (Fig. 5 style).
+
+    Args:
+        t: Sample times (N,) [s].
+        q: Joint positions (N, n) [rad].
+        q_d: Desired joint positions (N, n) [rad], or None.
+        impact_t: Impact times (K,) [s] (NaN ignored), drawn as vertical lines.
+        joint_names: Names of the n joints, shown in the axis labels.
+        title: Figure title.
+
+    Returns:
+        One axis per joint, sharing the time axis.
+    """
+    ts = check_times(t)
+    qs = check_series(q, ts.size, "q")
+    n = qs.shape[1]
+    qds = None if q_d is None else check_series(q_d, ts.size, "q_d", n)
+    impacts = impact_times(impact_t)
+    fig, axes = new_figure(n)
+    labels = joint_labels(n, joint_names)
+    for j, ax in enumerate(axes):
+        mark_impacts(ax, impacts, label=(j == 0))
+        ax.plot(ts, qs[:, j], color=ACTUAL, linewidth=1.1, label="actual $q$")
+        if qds is not None:
+            ax.plot(ts, qds[:, j], color=DESIRED, linewidth=1.0, linestyle="--",
+                    label="desired $q_d$")
+        ax.set_ylabel(f"$q_{{{j + 1}}}$ [rad]")
+        ax.set_title(labels[j], loc="left", fontsize="small")
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(loc="upper right", fontsize="small", ncol=3)
+    axes[-1].set_xlabel("time $t$ [s]")
+    axes[-1].set_xlim(ts[0], ts[-1])
+    fig.suptitle(title or "Joint angles: actual and desired")
+    return fig
+
+
+def plot_tracking_errors(
+    t: npt.ArrayLike,
+    q: npt.ArrayLike,
+    v: npt.ArrayLike,
+    q_d: npt.ArrayLike,
+    v_d: npt.ArrayLike,
+    impact_t: npt.ArrayLike | None = None,
+    joint_names: Sequence[str] | None = None,
+    title: str | None = None,
+) -> Figure:
+    """Tracking errors Δq = q − q_d and Δq̇ = q̇ − q̇_d of every joint over time.
+
+    Args:
+        t: Sample times (N,) [s].
+        q: Joint positions (N, n) [rad].
+        v: Joint velocities (N, n) [rad/s].
+        q_d: Desired joint positions (N, n) [rad].
+        v_d: Desired joint velocities (N, n) [rad/s].
+        impact_t: Impact times (K,) [s], drawn as vertical lines.
+        joint_names: Names of the joints (legend).
+        title: Figure title.
+
+    Returns:
+        Two axes: Δq [rad] and Δq̇ [rad/s].
+    """
+    ts = check_times(t)
+    qs = check_series(q, ts.size, "q")
+    n = qs.shape[1]
+    dq = qs - check_series(q_d, ts.size, "q_d", n)
+    ddq = check_series(v, ts.size, "v", n) - check_series(v_d, ts.size, "v_d", n)
+    impacts = impact_times(impact_t)
+    fig, (ax_q, ax_v) = new_figure(2, height=2.8)
+    labels = joint_labels(n, joint_names)
+    for j in range(n):
+        color = JOINT_COLORS[j % len(JOINT_COLORS)]
+        ax_q.plot(ts, dq[:, j], color=color, linewidth=1.0, label=labels[j])
+        ax_v.plot(ts, ddq[:, j], color=color, linewidth=1.0, label=labels[j])
+    for ax in (ax_q, ax_v):
+        mark_impacts(ax, impacts)
+        ax.axhline(0.0, color="black", linewidth=0.6)
+        ax.grid(True, alpha=0.3)
+    ax_q.set_ylabel(r"$\Delta q = q - q_d$ [rad]")
+    ax_v.set_ylabel(r"$\Delta\dot q = \dot q - \dot q_d$ [rad/s]")
+    ax_q.set_title("position error", loc="left", fontsize="small")
+    ax_v.set_title("velocity error (jumps at the impacts)", loc="left", fontsize="small")
+    ax_q.legend(loc="upper right", fontsize="small", ncol=min(n, 4))
+    ax_v.set_xlabel("time $t$ [s]")
+    ax_v.set_xlim(ts[0], ts[-1])
+    fig.suptitle(title or "Tracking errors")
+    return fig
