@@ -75,7 +75,7 @@ def test_overrides_are_validated_like_the_file() -> None:
 def test_set_controller_type_drops_the_other_types_parameters() -> None:
     exp = load_experiment(VALID, overrides=["controller.type=pd"])
     assert exp.config.controller.model_dump() == {"type": "pd", "kv": [5.0, 2.0],
-                                                  "kp": [25.0, 4.0]}
+                                                  "kp": [25.0, 4.0], "torque_limit": "none"}
     assert load_experiment(VALID, overrides=["controller.type=none"]).config.controller \
         .model_dump() == {"type": "none"}
     # a parameter given on the command line is kept, so still checked

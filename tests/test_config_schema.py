@@ -29,7 +29,7 @@ from impactpb.errors import ConfigError
 # (mutation of the raw config, expected field, expected message start)
 SCHEMA_CASES: list[tuple[str, Any, str, str]] = [
     ("controller.kpp", [1, 2], "controller.kpp", "unknown key (did you mean 'kp'? allowed: "
-                                                 "type, kv, kp, alpha, beta)"),
+                                                 "type, gains, kv, kp, torque_limit, alpha, beta)"),
     ("extra", 1, "extra", "unknown key (allowed: name, robot, surface"),
     ("sim.duration", "long", "sim.duration", "expected a number, got 'long'"),
     ("sim.duration", True, "sim.duration", "expected a number, got True"),
@@ -66,7 +66,8 @@ SCHEMA_CASES: list[tuple[str, Any, str, str]] = [
     ("surface", {"type": "box", "center": [0, 0, 0], "half_extents": [1, 1, 1],
                  "rotation": [[1, 0, 0], [0, 1, 0], [0, 0, -1]]},
      "surface.rotation", "rotation must be a proper rotation"),
-    ("reference.phi_hat", "bogus", "reference.phi_hat", "expected 'exact', got 'bogus'"),
+    ("reference.phi_hat", "bogus", "reference.phi_hat",
+     "expected 'exact' or 'adaptive', got 'bogus'"),
     ("reference.phi_hat", {"restitution": 2}, "reference.phi_hat.restitution",
      "expected a value <= 1"),
     ("reference.phi_hat", 3, "reference.phi_hat", "expected 'exact', {restitution: e} or an"),

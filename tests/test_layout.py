@@ -30,13 +30,15 @@ ALLOWED: dict[str, set[str]] = {
     "reference": {"errors", "impact", "surfaces"},
     "sim": {"errors", "threads", "robot", "surfaces", "impact", "reference", "control"},
     "analysis": {"errors"},
+    "mujoco_engine": {"errors", "impact", "reference", "control", "sim"},
     "viz": {"errors"},
     "config": {"impactpb", "errors", "shipped", "robot", "surfaces", "impact", "reference",
-               "control", "sim"},
+               "control", "sim", "mujoco_engine"},
     "outputs": {"impactpb", "errors", "config", "sim", "analysis"},
     "reproduction": {"impactpb", "errors", "config", "analysis", "shipped", "outputs"},
+    "sweep": {"impactpb", "errors", "config", "sim", "analysis", "outputs", "run_dir", "viz"},
     "cli": {"impactpb", "errors", "shipped", "robot", "control", "sim", "analysis", "viz",
-            "config", "outputs", "run_dir", "reproduction"},
+            "config", "outputs", "run_dir", "reproduction", "sweep"},
     "impactpb": {"errors"},  # __init__.py: lazy re-exports only
     "__main__": {"cli"},
 }

@@ -62,8 +62,24 @@ def test_every_catalogue_arm_loads(name: str) -> None:
 def test_panda_fingers_locked_and_unlockable(panda: Robot) -> None:
     assert panda.n == 7
     assert set(panda.locked_joints) == {"panda_finger_joint1", "panda_finger_joint2"}
-    full = Robot.from_example_robot_data("panda", locked_joints=[])
-    assert full.n == 9
+    # finger 2 mimics finger 1: free, it would move on its own, so it is refused
+    with pytest.raises(URDFError, match="joint panda_finger_joint2 mimics joint "
+                                        "panda_finger_joint1.*lock it"):
+        Robot.from_example_robot_data("panda", locked_joints=[], locked_joints_replace=True)
+    one_finger = Robot.from_example_robot_data(
+        "panda", locked_joints=["panda_finger_joint2"], locked_joints_replace=True)
+    assert one_finger.n == 8
+
+
+def test_locked_joints_add_to_the_arms_defaults() -> None:
+    """SO-101: asking to lock wrist_roll keeps the gripper locked too (it used to free it)."""
+    robot = Robot.from_example_robot_data("so101", locked_joints=["wrist_roll"])
+    assert set(robot.locked_joints) == {"gripper", "wrist_roll"} and robot.n == 4
+    mapped = Robot.from_example_robot_data("so101", locked_joints={"wrist_roll": 0.3})
+    assert mapped.locked_joints == {"gripper": 0.0, "wrist_roll": 0.3}
+    replaced = Robot.from_example_robot_data("so101", locked_joints=["wrist_roll"],
+                                             locked_joints_replace=True)
+    assert set(replaced.locked_joints) == {"wrist_roll"} and replaced.n == 5
 
 
 def test_kinova_continuous_joints_converted() -> None:

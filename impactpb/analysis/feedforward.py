@@ -68,7 +68,7 @@ def lyapunov_v2(
     kp: ArrayLike,
     kv: ArrayLike,
     alpha: float,
-    beta: float,
+    beta: ArrayLike,
 ) -> FloatArray:
     """V2(t) of eq. (34) along a run of the repetitive controller.
 
@@ -78,6 +78,8 @@ def lyapunov_v2(
     integral runs over the logged feedforward actually applied in the next T_i
     seconds of the run — the cycle in force at each instant plays the role of the
     paper's p(t) — and near the end of the run, where fewer than T_i seconds remain,
+    over what remains. A per-joint or matrix β (positive definite) weighs the integrand as
+    ½ Δuᵀ β⁻¹ Δu, which is 1/(2β) ‖Δu‖² for the paper's scalar β; the integral is taken
     over what remains. The paper's second integral term, constant within a cycle,
     is omitted: it does not change the per-cycle decrease that V2 is used to show.
 
@@ -88,7 +90,8 @@ def lyapunov_v2(
         kp: Position gain [N·m/rad].
         kv: Velocity gain [N·m·s/rad].
         alpha: α [1/s].
-        beta: Learning gain β of eq. (33) [N·m·s/rad].
+        beta: Learning gain β of eq. (33) [N·m·s/rad]: a scalar, (n,) per joint or an
+            (n, n) positive definite matrix.
 
     Returns:
         V2 [J], (N,).
@@ -96,7 +99,12 @@ def lyapunov_v2(
     v = lyapunov_v_trajectory(robot, traj, kp, kv, alpha)
     du = feedforward_from_log(traj, kp, kv) - desired_torque(robot, traj, reference)
     t = traj.t
-    power = np.sum(du * du, axis=1)
+    scalar = np.ndim(beta) == 0
+    if scalar:
+        power = np.sum(du * du, axis=1)
+    else:  # Δuᵀ β⁻¹ Δu
+        inv = np.linalg.inv(gain_matrix(beta, du.shape[1]))
+        power = np.einsum("ti,ij,tj->t", du, inv, du)
     # cumulative trapezoid of ‖Δu‖² (rows at one instant, pre/post event, add nothing)
     cum = np.concatenate([[0.0], np.cumsum(0.5 * (power[1:] + power[:-1]) * np.diff(t))])
     period = float(reference.period)
@@ -108,4 +116,6 @@ def lyapunov_v2(
     lengths = np.diff(np.concatenate([starts, [np.inf]]))
     window = np.where(np.isfinite(lengths[idx]), lengths[idx], period)
     end = np.interp(np.minimum(t + window, t[-1]), t, cum)
-    return v + (end - cum) / (2.0 * beta)
+    if scalar:
+        return v + (end - cum) / (2.0 * float(np.asarray(beta)))
+    return v + 0.5 * (end - cum)

@@ -46,10 +46,67 @@ def _describe_controller(c: dict[str, Any]) -> str:
     kind = c.get("type")
     if kind == "none":
         return "none (tau = 0)"
+    if c.get("kv") is None:
+        return f"{kind}, gains derived from the arm"
     text = f"{kind}, kv = {c['kv']} N·m·s/rad, kp = {c['kp']} N·m/rad"
     if kind == "repetitive":
-        text += f", alpha = {c['alpha']:g} 1/s, beta = {c['beta']:g} N·m·s/rad"
+        text += f", alpha = {c['alpha']:g} 1/s, beta = {c['beta']} N·m·s/rad"
     return text
+
+
+def _print_gains(built: BuiltExperiment) -> None:
+    """Per joint by name: inertia range along the reference, gains and margins (docs/gains.md).
+
+    A margin is bound / value of one inequality (> 1: holds); ``nyq`` is the growth per
+    cycle of the update (33)'s Nyquist mode and ``learn`` its contraction of a slow error.
+    """
+    from impactpb.config.controller_gains import controller_gains
+
+    cfg = built.experiment.config
+    if cfg.controller.type == "none" or built.reference is None:
+        return
+    g = controller_gains(cfg, built.robot, built.reference)
+    inr, mg = g.inertia, g.margins
+    assert inr is not None and mg is not None
+    if g.derived is not None:
+        d = g.derived
+        print(f"  gains: auto (docs/gains.md), omega = {d.omega:.4g} rad/s (wanted "
+              f"{d.omega_wanted:.4g}, sampled-data cap {d.omega_cap:.4g})"
+              + ("" if d.scale == 1.0 else f", inertias scaled by {d.scale:.3g} (coupled PD)")
+              + ("" if g.alpha is None else f", alpha = {g.alpha:.4g} 1/s"))
+    print("  joint: R_jj min..max, m = min 1/(R^-1)_jj [kg·m^2], kv, kp, beta | margins "
+          "(bound/value): "
+          f"PD Kv·h/m, PD Kp·h/(Kv+d), V(21), Kv-aR, (35) beta<Kv+d, (35) beta·a<Kp | nyq, learn "
+          f"(coupled: PD {mg.coupled:.3g}, Kv-aR {mg.vdot_coupled:.3g})")
+    kp = g.kp if g.kp.ndim == 1 else np.diag(g.kp)
+    kv = g.kv if g.kv.ndim == 1 else np.diag(g.kv)
+    b = np.zeros(inr.n) if g.beta is None else np.asarray(g.beta, float)
+    beta = np.broadcast_to(np.diag(b) if b.ndim == 2 else b, (inr.n,))
+    for j, name in enumerate(inr.joint_names):
+        print(f"    {name}: {inr.diag_min[j]:.3g}..{inr.diag_max[j]:.3g}, m "
+              f"{inr.effective_min[j]:.3g}, kv {kv[j]:.4g}, "
+              f"kp {kp[j]:.4g}, beta {beta[j]:.4g} | {mg.pd_v[j]:.3g}, {mg.pd_p[j]:.3g}, "
+              f"{mg.v21[j]:.3g}, {mg.vdot[j]:.3g}, {mg.c35_v[j]:.3g}, {mg.c35_p[j]:.3g} | "
+              f"{mg.nyquist[j]:.2g}, {mg.learning[j]:.2g}")
+
+
+def _print_limits(built: BuiltExperiment) -> None:
+    """The URDF's velocity / effort limits and the reference's peak |q̇_r| against them.
+
+    The peak is over ``0 ≤ s ≤ Td``, so it includes ``q̇_r(0) = Φ̂ q̇_r(Td)`` (12).
+    """
+    robot, ref = built.robot, built.reference
+    print(f"limits (URDF): velocity {format_vector(robot.velocity_limits)} rad/s, effort "
+          f"{format_vector(robot.effort_limits)} N·m")
+    if ref is None:
+        return
+    v_r = np.asarray(ref.evaluate(np.linspace(0.0, float(ref.period), 401))[1])
+    peak = np.abs(v_r).max(axis=0)
+    over = [f"{name} {p:.3g} > {lim:g} rad/s" for name, p, lim
+            in zip(robot.joint_names, peak, robot.velocity_limits) if p > lim]
+    print(f"  reference peak |q_r'| {format_vector(peak)} rad/s"
+          + (f"; warning: above the velocity limit: {', '.join(over)}" if over else
+             ": within the velocity limits"))
 
 
 def _ignored_dynamics(robot: Any) -> list[str]:
@@ -127,10 +184,12 @@ def check_command(args: argparse.Namespace) -> int:
     shipped = "" if Path(args.config).exists() else f", shipped: {exp.source}"
     print(f"config: {args.config} (name {exp.name}{shipped})")
     _print_robot(built.robot)
+    _print_limits(built)
     print(f"surface: {_describe_surface(built.surface.describe())}")
     print(f"impact: restitution e = {cfg.impact.restitution:g}")
     _print_reference(built)
     print(f"controller: {_describe_controller(cfg.controller.model_dump())}")
+    _print_gains(built)
     _print_initial(built)
     s = cfg.sim
     print(f"sim: duration {s.duration:g} s, control rate {s.control_rate:g} Hz, "

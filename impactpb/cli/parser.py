@@ -12,12 +12,13 @@ from typing import TYPE_CHECKING, Any
 from impactpb.cli.check import check_command
 from impactpb.cli.listings import configs_command, robots_command
 from impactpb.cli.run import run_command
+from impactpb.cli.sweep import add_sweep_commands
 from impactpb.cli.view import view_command
 from impactpb.errors import InputError
 
 __all__ = ["COMMANDS", "build_parser"]
 
-COMMANDS = ("run", "check", "configs", "robots", "view")
+COMMANDS = ("run", "check", "configs", "robots", "view", "sweep", "sweep-report")
 """The subcommands, in the order of ``impactpb --help``."""
 
 _CONFIG_HELP = ("experiment config: a YAML file, or the name of a shipped config "
@@ -133,6 +134,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"impactpb {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    for add in (_add_run, _add_check, _add_configs, _add_robots, _add_view):
+    for add in (_add_run, _add_check, _add_configs, _add_robots, _add_view,
+                add_sweep_commands):
         add(sub, common)
     return parser

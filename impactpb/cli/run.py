@@ -141,6 +141,10 @@ def _warn_inaccurate(metrics: dict[str, Any]) -> None:
     if accuracy and accuracy.get("ok") is False:
         print(f"warning: {inaccuracy(accuracy)} (sim.accuracy: strict makes this a failure)",
               file=sys.stderr)
+    exceeded = (metrics.get("limits") or {}).get("exceeded")
+    if exceeded:  # one line: the URDF's velocity / effort limits the run broke
+        print(f"warning: URDF limits exceeded: {'; '.join(exceeded)} (metrics.json limits; "
+              "controller.torque_limit: urdf saturates the torque)", file=sys.stderr)
 
 
 def _failure_exit_code(failure: SimulationError, debug: bool, out_dir: Path) -> int:
@@ -176,4 +180,25 @@ def run_command(args: argparse.Namespace) -> int:
     _warn_inaccurate(metrics)
     if not args.quiet:
         _summary(exp, metrics, out_dir, written)
-    return EXIT_OK
+    return _no_impact_exit_code(exp, metrics, out_dir)
+
+
+def _no_impact_exit_code(exp: Any, metrics: dict[str, Any], out_dir: Path) -> int:
+    """EXIT_FAILURE and one line when a long enough controlled run never struck the surface.
+
+    Long enough: more than two reference cycles ``Td + Ts``; a robot without an impact
+    then ran something other than the experiment.
+    """
+    ref, duration = exp.config.reference, float(exp.config.sim.duration)
+    if ref is None or exp.config.controller.type == "none":
+        return EXIT_OK
+    cycle = float(ref.period + ref.overrun)
+    impacts = metrics.get("impacts")
+    if impacts is None:
+        impacts = (metrics.get("worst") or {}).get("impacts_min")
+    if impacts != 0 or duration <= 2.0 * cycle:
+        return EXIT_OK
+    print_error(f"no impact in {duration:g} s (more than two reference cycles, Td + Ts = "
+                f"{cycle:g} s): the tip never reached the surface, so the run is not the "
+                f"experiment; outputs saved in {out_dir} (see impactpb check)")
+    return EXIT_FAILURE

@@ -27,8 +27,9 @@ def _impact_lyapunov(built: BuiltExperiment, trajectory: Any) -> Any:
         return None
     from impactpb.analysis import lyapunov_at_impacts
 
+    ctrl = built.controller  # its gains: the config's or derived from the arm
     return lyapunov_at_impacts(built.robot, trajectory, built.reference,
-                               cfg.kp, cfg.kv, cfg.alpha)
+                               ctrl.kp.matrix, ctrl.kv.matrix, ctrl.alpha)  # type: ignore[attr-defined]
 
 
 def write_figures(built: BuiltExperiment, trajectory: Any, out_dir: Path) -> list[str]:

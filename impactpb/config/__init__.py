@@ -18,6 +18,7 @@ schema_robot        schema of ``robot``
 schema_surface      schema of ``surface`` (recursive) and ``impact``
 schema_control      schema of ``reference`` and ``controller``
 schema_run          schema of ``initial``, ``sim`` and ``batch``
+schema_sweep        schema of a sweep file's ``sweep:`` block (``impactpb sweep``)
 schema              :class:`ExperimentConfig`, the whole config
 messages            one-line messages for schema errors (did you mean ...?)
 validate            raw mapping → validated, resolved config

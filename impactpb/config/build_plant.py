@@ -53,7 +53,8 @@ def load_robot(rc: RobotConfig) -> Robot:
             **kwargs,
         )
     return Robot.from_example_robot_data(
-        str(rc.example_robot_data), tip_frame=rc.tip_frame, **kwargs
+        str(rc.example_robot_data), tip_frame=rc.tip_frame,
+        locked_joints_replace=rc.locked_joints_replace, **kwargs
     )
 
 

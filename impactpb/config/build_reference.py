@@ -44,6 +44,8 @@ def _phi_hat_argument(ref: CubicReferenceConfig) -> Any:
         return {"restitution": ref.phi_hat.restitution}
     if isinstance(ref.phi_hat, list):
         return np.asarray(ref.phi_hat, dtype=float)
+    if not isinstance(ref.phi_hat, str) or ref.phi_hat == "adaptive":
+        return "exact"  # adaptive: starts from Φ(q_r(Td)) (config.build_perturbed)
     return ref.phi_hat
 
 

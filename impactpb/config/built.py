@@ -75,6 +75,9 @@ class BuiltExperiment:
         Raises:
             SimulationError: The simulation failed; ``err.trajectory`` holds the partial run.
         """
+        plant_config = self.experiment.config.plant
+        if plant_config is not None and plant_config.engine == "mujoco":
+            return self._run_mujoco(plant_config.contact_time, progress)
         from impactpb.sim import simulate
 
         return simulate(
@@ -85,3 +88,26 @@ class BuiltExperiment:
             self.settings,
             progress=progress,
         )
+
+    def _run_mujoco(
+        self, contact_time: float | None, progress: ProgressCallback | None
+    ) -> Trajectory:
+        """Simulate on MuJoCo's soft contact (``plant.engine: mujoco``).
+
+        Raises:
+            ConfigError: A part the MuJoCo plant does not support (a perturbation applied by
+                the native loop, an adaptive Φ̂).
+        """
+        from impactpb.errors import ConfigError
+        from impactpb.mujoco_engine import simulate_mujoco
+        from impactpb.reference import AdaptiveCubicReference
+
+        if self.plant.perturbations is not None:
+            raise ConfigError("plant.engine", "engine mujoco takes plant.restitution, "
+                              "plant.robot and viscous friction; not torque_limit, delay, "
+                              "noise, Coulomb friction or a per-impact restitution")
+        if isinstance(self.reference, AdaptiveCubicReference):
+            raise ConfigError("plant.engine", "engine mujoco does not feed the impacts to "
+                              "an adaptive phi_hat; use the native engine")
+        return simulate_mujoco(self.plant, self.controller, self.reference, self.initial,
+                               self.settings, contact_time=contact_time, progress=progress)

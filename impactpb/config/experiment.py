@@ -24,6 +24,7 @@ from typing import TYPE_CHECKING, Any
 
 from impactpb.config.build_controller import build_controller
 from impactpb.config.build_initial import build_initial_state, initial_tip_distance
+from impactpb.config.build_perturbed import build_plant, run_reference
 from impactpb.config.build_plant import build_surface, load_robot, robot_field_error
 from impactpb.config.build_reference import design_reference
 from impactpb.config.built import BuiltExperiment, ProgressCallback
@@ -213,21 +214,21 @@ class Experiment:
 
     def _build(self) -> BuiltExperiment:
         """The build steps: robot, sizes, surface, plant, reference, controller, state."""
-        from impactpb.sim import Plant, SimSettings
+        from impactpb.sim import SimSettings
 
         cfg = self.config
         robot = self.build_robot()
         n = int(robot.n)
         check_joint_counts(cfg, n)
         surface = self.build_surface()
-        plant = Plant(robot, surface, cfg.impact.restitution)
+        plant = build_plant(robot, surface, cfg)
         design = (
             None
             if cfg.reference is None
             else design_reference(robot, surface, cfg.reference, cfg.impact.restitution)
         )
-        reference = None if design is None else design.reference
-        controller = build_controller(cfg, n)
+        reference = None if design is None else run_reference(design, cfg)
+        controller = build_controller(cfg, n, robot, reference)
         initial = build_initial_state(cfg, reference, n)
         distance = initial_tip_distance(plant, initial, cfg.initial, self._origins)
         return BuiltExperiment(

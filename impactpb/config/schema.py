@@ -23,6 +23,8 @@ initial     ``{dq, ddq}`` (errors from the reference) or ``{q, v}`` (absolute)
 sim         ``{duration, control_rate, substeps, threads, contact_speed, max_speed,
             event_tol}``
 batch       optional ``{size, seed, vary: {initial.dq: {uniform: [lo, hi]}, ...}}``
+plant       optional ``{restitution, robot, torque_limit, delay, noise, friction, seed}``:
+            the simulated plant's differences from the nominal model
 ========== ==========================================================================
 
 Every field's description (``Field(description=...)``) states its unit; they are
@@ -35,6 +37,7 @@ import re
 
 from pydantic import BaseModel, Field, field_validator
 
+from impactpb.config.schema_adaptive import PhiHatAdaptive
 from impactpb.config.schema_base import StrictModel
 from impactpb.config.schema_control import (
     CONTROLLER_TYPES,
@@ -44,6 +47,7 @@ from impactpb.config.schema_control import (
     CubicReferenceConfig,
     PhiHatRestitution,
 )
+from impactpb.config.schema_plant import PlantConfig
 from impactpb.config.schema_robot import LOCKED_JOINTS_TAGS, RobotConfig
 from impactpb.config.schema_run import BOUND_TAGS, BatchConfig, InitialConfig, SimConfig
 from impactpb.config.schema_surface import SURFACE_TYPES, ImpactConfig, SurfaceConfig
@@ -74,6 +78,11 @@ class ExperimentConfig(StrictModel):
     batch: BatchConfig | None = Field(
         default=None, description="Optional batch of robots with sampled initial states."
     )
+    plant: PlantConfig | None = Field(
+        default=None, description="How the simulated plant differs from the nominal model "
+        "(restitution, link masses, torque limit, delay, noise, friction); null: it is the "
+        "nominal model."
+    )
 
     @field_validator("name")
     @classmethod
@@ -98,5 +107,6 @@ MODEL_TAGS: dict[str, type[BaseModel]] = {
     **SURFACE_TYPES,
     **CONTROLLER_TYPES,
     "phi_restitution": PhiHatRestitution,
+    "phi_adaptive": PhiHatAdaptive,
 }
 """Union tags that select a model, to find the allowed keys for an error location."""

@@ -8,8 +8,9 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from pydantic import Discriminator, Field, Tag, ValidationInfo, field_validator
+from pydantic import Discriminator, Field, Tag, ValidationInfo, field_validator, model_validator
 
+from impactpb.config.schema_adaptive import PhiHatAdaptive
 from impactpb.config.schema_base import StrictModel, Vector3
 
 __all__ = [
@@ -19,6 +20,7 @@ __all__ = [
     "ControllerConfig",
     "CubicReferenceConfig",
     "Gain",
+    "LearningGain",
     "NoControllerConfig",
     "PDControllerConfig",
     "PhiHat",
@@ -26,10 +28,10 @@ __all__ = [
     "RepetitiveControllerConfig",
 ]
 
-PHI_HAT_TAGS = frozenset({"phi_exact", "phi_restitution", "phi_matrix"})
+PHI_HAT_TAGS = frozenset({"phi_exact", "phi_restitution", "phi_matrix", "phi_adaptive"})
 """Union tags of :data:`PhiHat` (pydantic inserts them in error locations)."""
 
-GAIN_TAGS = frozenset({"gain_vector", "gain_matrix"})
+GAIN_TAGS = frozenset({"gain_scalar", "gain_vector", "gain_matrix"})
 """Union tags of :data:`Gain` (pydantic inserts them in error locations)."""
 
 
@@ -48,6 +50,8 @@ def _phi_hat_tag(v: Any) -> str | None:
     """Union tag of a ``phi_hat`` value: 'exact', {restitution: e} or a matrix."""
     if isinstance(v, str):
         return "phi_exact"
+    if isinstance(v, PhiHatAdaptive) or (isinstance(v, dict) and "type" in v):
+        return "phi_adaptive"
     if isinstance(v, (dict, PhiHatRestitution)):
         return "phi_restitution"
     if isinstance(v, list):
@@ -56,13 +60,15 @@ def _phi_hat_tag(v: Any) -> str | None:
 
 
 PhiHat = Annotated[
-    Annotated[Literal["exact"], Tag("phi_exact")]
+    Annotated[Literal["exact", "adaptive"], Tag("phi_exact")]
+    | Annotated[PhiHatAdaptive, Tag("phi_adaptive")]
     | Annotated[PhiHatRestitution, Tag("phi_restitution")]
     | Annotated[list[list[float]], Tag("phi_matrix")],
     Discriminator(
         _phi_hat_tag,
         custom_error_type="phi_hat",
-        custom_error_message="expected 'exact', {restitution: e} or an n x n matrix",
+        custom_error_message="expected 'exact', {restitution: e} or an n x n matrix (or "
+        "'adaptive', {type: adaptive, ...})",
     ),
 ]
 """The estimate Φ̂ of the impact map used in eq. (12)."""
@@ -92,8 +98,9 @@ class CubicReferenceConfig(StrictModel):
     phi_hat: PhiHat = Field(
         default="exact",
         description="Estimate Φ̂ of the impact map used in eq. (12): 'exact' = Φ(q_r(Td)) "
-        "from the model, {restitution: e} = Φ with an assumed restitution, or an n x n "
-        "matrix [-].",
+        "from the model, {restitution: e} = Φ with an assumed restitution, an n x n "
+        "matrix [-], or 'adaptive' / {type: adaptive, forgetting, prior_weight} = estimated "
+        "online from the measured impacts, starting from Φ(q_r(Td)).",
     )
 
 
@@ -119,7 +126,32 @@ Gain = Annotated[
 """A gain matrix: n diagonal values or an n x n matrix."""
 
 
-def _check_gain(v: list[float] | list[list[float]], info: ValidationInfo) -> None:
+def _learning_gain_tag(v: Any) -> str | None:
+    """Union tag of β: a number, a list of n values or an n x n matrix."""
+    if isinstance(v, (int, float)) and not isinstance(v, bool):
+        return "gain_scalar"
+    return _gain_tag(v)
+
+
+LearningGain = Annotated[
+    Annotated[float, Tag("gain_scalar")]
+    | Annotated[list[float], Tag("gain_vector")]
+    | Annotated[list[list[float]], Tag("gain_matrix")],
+    Discriminator(
+        _learning_gain_tag,
+        custom_error_type="gain",
+        custom_error_message="expected a number, a list of n gains or an n x n matrix",
+    ),
+]
+"""The learning gain β of eq. (33): the paper's scalar, n per-joint values or a PSD matrix."""
+
+GAINS_AUTO_DOC = (
+    "'auto' (or every gain omitted): the gains are derived from the arm's inertia along "
+    "the reference, the control period and the restitution (docs/gains.md)."
+)
+
+
+def _check_gain(v: float | list[float] | list[list[float]], info: ValidationInfo) -> None:
     """Sign and shape checks of a gain, with the controller's own messages.
 
     The size against the robot is checked at build time, when ``n`` is known.
@@ -127,44 +159,106 @@ def _check_gain(v: list[float] | list[list[float]], info: ValidationInfo) -> Non
     from impactpb.control.gains import validate_gain  # numpy only, model-free
     from impactpb.errors import ConfigError
 
+    if not isinstance(v, list):
+        if v < 0:
+            raise ValueError(f"expected a non-negative number, got {v:g}")
+        return
     try:
         validate_gain(v, str(info.field_name), None, prefix="")
     except ConfigError as err:
         raise ValueError(err.message) from None
 
 
+def _check_all_or_auto(model: Any, names: tuple[str, ...]) -> None:
+    """Either every gain of ``names`` is given (and ``gains`` is not 'auto') or none is.
+
+    Raises:
+        ValueError: Some gains are given and others not, or gains are given with
+            ``gains: auto``.
+    """
+    given = [k for k in names if getattr(model, k) is not None]
+    if model.gains == "auto" and given:
+        raise ValueError(f"gains: auto derives {', '.join(names)}; remove {', '.join(given)} "
+                         "or the 'gains: auto' line")
+    if given and len(given) < len(names):
+        missing = [k for k in names if k not in given]
+        raise ValueError(f"give all of {', '.join(names)} or none (gains derived from the "
+                         f"arm, docs/gains.md); missing: {', '.join(missing)}")
+
+
 class PDControllerConfig(StrictModel):
     """The passivity-based PD feedback of eq. (20): τ = −Kv Δq̇ − Kp Δq."""
 
     type: Literal["pd"] = Field(description="Controller type.")
-    kv: Gain = Field(description="Velocity gain Kv: n diagonal values or an n x n matrix "
-                     "[N·m·s/rad].")
-    kp: Gain = Field(description="Position gain Kp: n diagonal values or an n x n matrix "
-                     "[N·m/rad].")
+    gains: Literal["auto"] | None = Field(default=None, exclude=True, description=GAINS_AUTO_DOC)
+    kv: Gain | None = Field(default=None, description="Velocity gain Kv: n diagonal values "
+                            "or an n x n matrix [N·m·s/rad]; null: derived (gains: auto).")
+    kp: Gain | None = Field(default=None, description="Position gain Kp: n diagonal values "
+                            "or an n x n matrix [N·m/rad]; null: derived (gains: auto).")
+    torque_limit: Literal["urdf", "none"] | float | list[float] = Field(
+        default="none",
+        description="Saturation of the commanded torque |τ_j| ≤ τ_max,j inside the "
+        "controller: 'none' (the paper), 'urdf' (the URDF's effort limits) or one value / "
+        "n values [N·m].",
+    )
 
     @field_validator("kv", "kp")
     @classmethod
     def _gains(cls, v: Any, info: ValidationInfo) -> Any:
-        _check_gain(v, info)
+        if v is not None:
+            _check_gain(v, info)
         return v
+
+    @model_validator(mode="after")
+    def _all_or_auto(self) -> PDControllerConfig:
+        _check_all_or_auto(self, ("kv", "kp"))
+        return self
+
+    @property
+    def auto(self) -> bool:
+        """Whether the gains are derived from the arm (docs/gains.md)."""
+        return self.kv is None
 
 
 class RepetitiveControllerConfig(StrictModel):
     """The repetitive controller of eqs. (32)-(33): PD plus a learned feedforward u_i(s)."""
 
     type: Literal["repetitive"] = Field(description="Controller type.")
-    kv: Gain = Field(description="Velocity gain Kv: n diagonal values or an n x n matrix "
-                     "[N·m·s/rad].")
-    kp: Gain = Field(description="Position gain Kp: n diagonal values or an n x n matrix "
-                     "[N·m/rad].")
-    alpha: float = Field(ge=0, description="Weight α of Δq in the learning update (33) [1/s].")
-    beta: float = Field(ge=0, description="Learning gain β of eq. (33) [N·m·s/rad].")
+    gains: Literal["auto"] | None = Field(default=None, exclude=True, description=GAINS_AUTO_DOC)
+    kv: Gain | None = Field(default=None, description="Velocity gain Kv: n diagonal values "
+                            "or an n x n matrix [N·m·s/rad]; null: derived (gains: auto).")
+    kp: Gain | None = Field(default=None, description="Position gain Kp: n diagonal values "
+                            "or an n x n matrix [N·m/rad]; null: derived (gains: auto).")
+    torque_limit: Literal["urdf", "none"] | float | list[float] = Field(
+        default="none",
+        description="Saturation of the commanded torque |τ_j| ≤ τ_max,j inside the "
+        "controller: 'none' (the paper), 'urdf' (the URDF's effort limits) or one value / "
+        "n values [N·m].",
+    )
+    alpha: float | None = Field(default=None, ge=0, description="Weight α of Δq in the "
+                                "learning update (33) [1/s]; null: derived (gains: auto).")
+    beta: LearningGain | None = Field(
+        default=None,
+        description="Learning gain β of eq. (33): a number (the paper), n per-joint values "
+        "or an n x n PSD matrix [N·m·s/rad]; null: derived (gains: auto).",
+    )
 
-    @field_validator("kv", "kp")
+    @field_validator("kv", "kp", "beta")
     @classmethod
     def _gains(cls, v: Any, info: ValidationInfo) -> Any:
-        _check_gain(v, info)
+        if v is not None:
+            _check_gain(v, info)
         return v
+
+    @model_validator(mode="after")
+    def _all_or_auto(self) -> RepetitiveControllerConfig:
+        _check_all_or_auto(self, ("kv", "kp", "alpha", "beta"))
+        return self
+
+    @property
+    def auto(self) -> bool:
+        """Whether the gains are derived from the arm (docs/gains.md)."""
+        return self.kv is None
 
 
 class NoControllerConfig(StrictModel):

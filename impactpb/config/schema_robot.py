@@ -62,7 +62,13 @@ class RobotConfig(StrictModel):
         default=None,
         description="Joints removed from the model: a list of names (locked at 0) or a "
         "mapping name -> locked value [rad] (or [m] for prismatic joints); null = none for "
-        "a URDF, the arm's default (e.g. the Panda's fingers) for example_robot_data.",
+        "a URDF, the arm's default (e.g. the Panda's fingers) for example_robot_data; "
+        "with example_robot_data they add to the arm's default.",
+    )
+    locked_joints_replace: bool = Field(
+        default=False,
+        description="example_robot_data: locked_joints replaces the arm's default locked "
+        "joints instead of adding to them ([] then locks nothing).",
     )
     gravity: Vector3 = Field(
         default_factory=lambda: [0.0, 0.0, -9.81],

@@ -21,6 +21,7 @@ __all__ = [
     "check_state_arrays",
     "infer_joint_count",
     "validate_scalar",
+    "validate_torque_limit",
 ]
 
 
@@ -211,3 +212,36 @@ def check_cycle_end(
                 "end_cycle.cycle_time", f"expected positive finite times [s], got {t.tolist()}"
             )
     return r, t
+
+
+def validate_torque_limit(value: ArrayLike | None, n: int,
+                          prefix: str = "controller.") -> FloatArray | None:
+    """A torque saturation ``τ_max``: None, one positive value or ``n`` of them [N·m].
+
+    Args:
+        value: The limit (``inf`` entries: that joint is not saturated), or None.
+        n: Number of joints.
+        prefix: Field prefix of error messages (field ``<prefix>torque_limit``).
+
+    Returns:
+        ``τ_max`` ``(n,)`` (read-only), or None.
+
+    Raises:
+        ConfigError: A value is not positive, or there are not ``n`` of them.
+    """
+    if value is None:
+        return None
+    field = f"{prefix}torque_limit"
+    try:
+        a = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError) as err:
+        raise ConfigError(field, f"expected a number or {n} numbers, got {value!r}") from err
+    if a.ndim == 0:
+        a = np.full(n, float(a))
+    if a.shape != (n,):
+        raise ConfigError(field, f"expected a number or {n} values for a {n}-joint robot, "
+                                 f"got shape {a.shape}")
+    if not np.all(a > 0.0):  # NaN fails too
+        raise ConfigError(field, f"expected positive limits [N·m], got {a.tolist()}")
+    a.setflags(write=False)
+    return a

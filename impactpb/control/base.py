@@ -72,9 +72,12 @@ class BaseController(ABC):
 
     Attributes:
         n: Number of joints.
+        torque_limit: ``τ_max`` ``(n,)`` [N·m] at which :meth:`torque` saturates the
+            commanded torque (``|τ_j| ≤ τ_max,j``), or None (no saturation, the paper).
     """
 
     n: int
+    torque_limit: FloatArray | None = None
 
     def reset(self, batch_size: int) -> None:
         """Forget all state and prepare for ``batch_size`` robots.
@@ -115,7 +118,11 @@ class BaseController(ABC):
                 differs from the size given to :meth:`reset`).
         """
         s_a, q_a, v_a, qd_a, vd_a = self._checked_state(s, q, v, q_d, v_d)
-        return self._torque(s_a, q_a, v_a, qd_a, vd_a)
+        tau = self._torque(s_a, q_a, v_a, qd_a, vd_a)
+        limit = self.torque_limit
+        if limit is not None:  # the commanded torque saturates at |τ_j| ≤ τ_max,j
+            np.clip(tau, -limit, limit, out=tau)
+        return tau
 
     def _checked_state(
         self, s: FloatArray, q: FloatArray, v: FloatArray, q_d: FloatArray, v_d: FloatArray

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from impactpb.control.arguments import FloatArray, infer_joint_count
+from impactpb.control.arguments import FloatArray, infer_joint_count, validate_torque_limit
 from impactpb.control.base import BaseController
 from impactpb.control.gains import Gain, validate_gain
 
@@ -34,6 +34,7 @@ class PassivityPD(BaseController):
         n: int | None = None,
         *,
         prefix: str = "controller.",
+        torque_limit: ArrayLike | None = None,
     ) -> None:
         """Create the controller.
 
@@ -43,6 +44,8 @@ class PassivityPD(BaseController):
             n: Number of joints; inferred from the gains when ``None``.
             prefix: Field prefix of error messages (``controller.`` gives
                 ``controller.kv: ...``).
+            torque_limit: Saturation ``τ_max`` [N·m] of the commanded torque, one value
+                or ``n`` (None: none, the paper).
 
         Raises:
             ConfigError: If a gain has the wrong size, is not finite, or is not
@@ -51,6 +54,7 @@ class PassivityPD(BaseController):
         self.n = infer_joint_count({"kv": kv, "kp": kp}, n, prefix)
         self.kv: Gain = validate_gain(kv, "kv", self.n, prefix)
         self.kp: Gain = validate_gain(kp, "kp", self.n, prefix)
+        self.torque_limit = validate_torque_limit(torque_limit, self.n, prefix)
         # −K (diagonal gains): −(K_v Δq̇ + K_p Δq) = (−K_v) Δq̇ + (−K_p) Δq exactly in IEEE
         # arithmetic (negation is exact, a + b = b + a), two operations fewer per call; as
         # (1, n) rows, which numpy applies to a (1, n) state without its (slower)

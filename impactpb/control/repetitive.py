@@ -9,7 +9,10 @@ and the feedforward is learned across cycles of *different lengths* (eq. (33))::
     u_i(s) = u_m(s) − β (Δq̇ + α Δq)_m(s)
 
 where ``m`` is the latest earlier cycle whose length ``T_m ≥ s``; when no earlier
-cycle is that long, ``u_i(s) = 0``. The PD part is
+cycle is that long, ``u_i(s) = 0``. The learning gain ``β`` is the paper's scalar, one
+value per joint (a diagonal matrix: joints whose inertias differ by orders of magnitude
+each get their own, see ``docs/gains.md``) or a symmetric positive-semidefinite matrix.
+The PD part is
 :class:`~impactpb.control.pd.PassivityPD`; the learning memory, its phase grid, index
 rule and commit rule are :class:`~impactpb.control.cycle_memory.CycleMemory`.
 """
@@ -26,13 +29,32 @@ from impactpb.control.arguments import (
     check_state_arrays,
     infer_joint_count,
     validate_scalar,
+    validate_torque_limit,
 )
 from impactpb.control.base import BaseController, StateArrays
 from impactpb.control.cycle_memory import CycleMemory
-from impactpb.control.gains import Gain
+from impactpb.control.gains import Gain, validate_gain
 from impactpb.control.pd import PassivityPD
 
 __all__ = ["RepetitiveController"]
+
+
+def _learning_gain(value: ArrayLike, n: int, prefix: str) -> tuple[float | FloatArray, Gain]:
+    """``β`` of eq. (33) as given (float or read-only array) and as a :class:`Gain`.
+
+    Raises:
+        ConfigError: A scalar is negative or not finite, or a vector / matrix is not a
+            valid PSD gain for ``n`` joints (field ``<prefix>beta``).
+    """
+    if np.ndim(value) == 0:
+        if isinstance(value, np.ndarray):
+            value = value.item()
+        scalar = validate_scalar(value, "beta", prefix)
+        return scalar, validate_gain(scalar, "beta", n, prefix)
+    gain = validate_gain(value, "beta", n, prefix)
+    given = gain.diagonal if np.ndim(value) == 1 else gain.matrix
+    assert given is not None  # a 1-D gain is diagonal
+    return given, gain
 
 
 class RepetitiveController(BaseController):
@@ -46,7 +68,9 @@ class RepetitiveController(BaseController):
         kv: Velocity gain ``K_v`` [N·m·s/rad].
         kp: Position gain ``K_p`` [N·m/rad].
         alpha: ``α`` of eq. (33) [1/s].
-        beta: Learning gain ``β`` of eq. (33) [N·m·s/rad].
+        beta: Learning gain ``β`` of eq. (33) [N·m·s/rad] as given: a float (the paper's
+            scalar) or a read-only ``(n,)`` / ``(n, n)`` array.
+        learning_gain: ``β`` as a validated :class:`Gain` (the ``(n, n)`` matrix).
         dt: Phase-grid spacing [s] (the control period).
         horizon: Stored phase range [s] (typically ``Td + Ts``).
         cycle_memory: The :class:`CycleMemory`.
@@ -57,12 +81,13 @@ class RepetitiveController(BaseController):
         kv: ArrayLike,
         kp: ArrayLike,
         alpha: float,
-        beta: float,
+        beta: ArrayLike,
         dt: float,
         horizon: float,
         n: int | None = None,
         *,
         prefix: str = "controller.",
+        torque_limit: ArrayLike | None = None,
     ) -> None:
         """Create the controller with an empty memory for one robot.
 
@@ -70,11 +95,14 @@ class RepetitiveController(BaseController):
             kv: ``K_v`` [N·m·s/rad]: scalar, ``(n,)`` diagonal or ``(n, n)`` matrix.
             kp: ``K_p`` [N·m/rad]: scalar, ``(n,)`` diagonal or ``(n, n)`` matrix.
             alpha: ``α`` [1/s] of eq. (33), >= 0.
-            beta: Learning gain ``β`` [N·m·s/rad] of eq. (33), >= 0 (0 disables learning).
+            beta: Learning gain ``β`` [N·m·s/rad] of eq. (33): a scalar >= 0 (0 disables
+                learning), ``(n,)`` values per joint or an ``(n, n)`` PSD matrix.
             dt: Phase-grid spacing [s]; use the control period.
             horizon: Phases ``[0, horizon]`` [s] are learned; use ``Td + Ts``.
             n: Number of joints; inferred from the gains when ``None``.
             prefix: Field prefix of error messages.
+            torque_limit: Saturation ``τ_max`` [N·m] of the commanded torque, one value
+                or ``n`` (None: none, the paper).
 
         Raises:
             ConfigError: If a gain or parameter is invalid.
@@ -84,7 +112,15 @@ class RepetitiveController(BaseController):
         self.kv: Gain = self._pd.kv
         self.kp: Gain = self._pd.kp
         self.alpha = validate_scalar(alpha, "alpha", prefix)
-        self.beta = validate_scalar(beta, "beta", prefix)
+        self.torque_limit = validate_torque_limit(torque_limit, self.n, prefix)
+        self.beta, self.learning_gain = _learning_gain(beta, self.n, prefix)
+        # −β applied to (Δq̇ + αΔq): a float (the paper's scalar, multiplied as before), an
+        # (n,) row (diagonal β: elementwise) or None (full matrix: a matrix product)
+        self._neg_beta: float | FloatArray | None = None
+        if isinstance(self.beta, float):
+            self._neg_beta = -self.beta
+        elif self.learning_gain.diagonal is not None:
+            self._neg_beta = -self.learning_gain.diagonal
         self.cycle_memory = CycleMemory(self.n, dt, horizon, 1, prefix=prefix)
         self.dt = self.cycle_memory.dt
         self.horizon = self.cycle_memory.horizon
@@ -123,8 +159,15 @@ class RepetitiveController(BaseController):
         tau = self._pd.feedback_into(dq, dv, out)
         tau += u  # eq. (32)
         # w_i(s) = u_i(s) − β(Δq̇ + αΔq)(s), eq. (33); the memory stores the increment
-        mem.record(s, k, valid, -self.beta * (dv + self.alpha * dq))
+        mem.record(s, k, valid, self._increment(dv + self.alpha * dq))
         return tau
+
+    def _increment(self, e: FloatArray) -> FloatArray:
+        """The learning increment ``−β e`` of eq. (33) for ``e = Δq̇ + αΔq`` ``(..., n)``."""
+        neg = self._neg_beta
+        if neg is None:  # row by row, the same sums for any batch size
+            return -np.sum(e[..., None, :] * self.learning_gain.matrix, axis=-1)
+        return neg * e
 
     def _torque_one(
         self, s0: float, dq: FloatArray, dv: FloatArray, out: FloatArray | None
@@ -146,7 +189,11 @@ class RepetitiveController(BaseController):
         # w_i(s) = u_i(s) − β(Δq̇ + αΔq)(s), eq. (33); the memory stores the increment
         inc = np.multiply(dq[0], self.alpha, out=record[k1])
         inc += dv[0]
-        inc *= -self.beta
+        neg = self._neg_beta
+        if neg is None:
+            inc[:] = self._increment(inc)
+        else:
+            inc *= neg
         record_phase[k1] = s0
         recorded[k1] = True
         return tau
@@ -184,7 +231,8 @@ class RepetitiveController(BaseController):
         return self.cycle_memory.feedforward(s, robot)
 
     def __repr__(self) -> str:
+        beta = self.beta if isinstance(self.beta, float) else self.beta.tolist()
         return (
-            f"RepetitiveController(n={self.n}, alpha={self.alpha:g}, beta={self.beta:g}, "
+            f"RepetitiveController(n={self.n}, alpha={self.alpha:g}, beta={beta}, "
             f"dt={self.dt:g}, horizon={self.horizon:g})"
         )

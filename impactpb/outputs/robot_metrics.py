@@ -2,7 +2,8 @@
 
 Per robot: impacts and cycle times against assumption (19), tracking errors Δq [rad]
 (per second, final, over the last 5 s), the minimum signed distance [m] and the largest
-kinetic energy gain at an impact [J] (≤ 0 by eq. (7)).
+kinetic energy gain at an impact [J] (≤ 0 by eq. (7)); with the robot, the peak |q̇| and
+|τ| per joint as fractions of the URDF's velocity and effort limits (``limits``).
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import numpy as np
 if TYPE_CHECKING:  # pragma: no cover - typing only
     from impactpb.robot import Robot
 
-__all__ = ["LAST_WINDOW", "robot_metrics", "worst_case"]
+__all__ = ["LAST_WINDOW", "limit_fractions", "robot_metrics", "worst_case"]
 
 LAST_WINDOW = 5.0
 """Length of the final window of ``max_abs_dq_last_5s`` [s]."""
@@ -108,6 +109,32 @@ def robot_metrics(
     sdf = np.asarray(traj.sdf, dtype=float)
     out["min_signed_distance"] = float(np.nanmin(sdf)) if sdf.size else None
     out["max_energy_gain_at_impact"] = _energy_gain_at_impact(traj, robot, int(impact_t.size))
+    if robot is not None and hasattr(robot, "velocity_limits"):
+        out["limits"] = limit_fractions(traj, robot)
+    return out
+
+
+def limit_fractions(traj: Any, robot: Robot) -> dict[str, Any]:
+    """Per joint, the peak |q̇| [rad/s] and |τ| [N·m] of a run and their fraction of the limits.
+
+    ``{"velocity": {"limit", "peak", "fraction"}, "effort": {...}, "exceeded": [...]}``;
+    a fraction is None where the URDF gives no limit; ``exceeded`` lists
+    ``"<joint> velocity 9.3 rad/s > 3.2"`` lines (empty when every limit holds).
+    """
+    out: dict[str, Any] = {"exceeded": []}
+    for kind, values, limits, unit in (
+        ("velocity", traj.v, robot.velocity_limits, "rad/s"),
+        ("effort", traj.tau, robot.effort_limits, "N·m"),
+    ):
+        a = np.abs(np.asarray(values, dtype=float))
+        peak = np.nanmax(a, axis=0) if a.size and np.isfinite(a).any() else np.zeros(robot.n)
+        lim = np.asarray(limits, dtype=float)
+        frac = [float(p / m) if math.isfinite(m) else None for p, m in zip(peak, lim)]
+        out[kind] = {"limit": [float(m) if math.isfinite(m) else None for m in lim],
+                     "peak": peak, "fraction": frac}
+        for name, p, m, f in zip(robot.joint_names, peak, lim, frac):
+            if f is not None and f > 1.0:
+                out["exceeded"].append(f"{name} {kind} {p:.3g} {unit} > {m:g}")
     return out
 
 

@@ -109,3 +109,24 @@ def _lock_values(path: Path, model: pin.Model, requested: Mapping[str, Any]) -> 
         values[name] = value
     return values
 
+
+
+def merge_locked(defaults: Sequence[str], given: LockedJoints | None,
+                 replace: bool = False) -> LockedJoints:
+    """The joints to lock: an arm's ``defaults`` plus ``given`` (or ``given`` alone).
+
+    Args:
+        defaults: The arm's default locked joints (locked at 0).
+        given: Joints asked for: names (locked at 0) or ``{name: value}``; None: none.
+        replace: ``given`` replaces the defaults instead of adding to them.
+
+    Returns:
+        A list of names, or a mapping when ``given`` is one (defaults at 0 unless given).
+    """
+    if given is None:
+        return list(defaults)
+    if replace or isinstance(given, str):  # a bare string: lock_joints reports it
+        return given
+    if isinstance(given, Mapping):
+        return {**{name: 0.0 for name in defaults if name not in given}, **given}
+    return list(defaults) + [name for name in given if name not in defaults]

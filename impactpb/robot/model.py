@@ -29,6 +29,7 @@ from numpy.typing import ArrayLike
 
 from impactpb.robot.frames import movable_frame_names
 from impactpb.robot.inputs import FloatArray, as_like, as_states, frozen
+from impactpb.robot.limits import JointLimits, joint_limits
 from impactpb.robot.model_checks import (
     Source,
     check_gravity,
@@ -209,6 +210,24 @@ class RobotModel:
     def upper_limits(self) -> FloatArray:
         """Upper joint limits (n,) [rad] or [m] (+inf when unlimited), read-only."""
         return self._upper
+
+    @property
+    def velocity_limits(self) -> FloatArray:
+        """URDF velocity limits ``|q̇_j|`` (n,) [rad/s] or [m/s] (inf: none), read-only."""
+        return self._limits().velocity
+
+    @property
+    def effort_limits(self) -> FloatArray:
+        """URDF effort limits ``|τ_j|`` (n,) [N·m] or [N] (inf: none), read-only."""
+        return self._limits().effort
+
+    def _limits(self) -> JointLimits:
+        """The joint limits, read on first use (yourdfpy, cross-checked by Pinocchio)."""
+        cached: JointLimits | None = getattr(self, "_joint_limits", None)
+        if cached is None:
+            cached = joint_limits(self._model, self._joint_names, self._urdf_path)
+            self._joint_limits = cached
+        return cached
 
     @property
     def tip_frame(self) -> str:

@@ -19,7 +19,7 @@ from impactpb.robot.catalog import ExampleRobotInfo, available, resolve
 from impactpb.robot.dynamics import RobotDynamics
 from impactpb.robot.frames import ExtraFrames
 from impactpb.robot.kinematics import TipKinematics
-from impactpb.robot.locking import LockedJoints
+from impactpb.robot.locking import LockedJoints, merge_locked
 from impactpb.robot.model import DEFAULT_GRAVITY
 from impactpb.robot.urdf import load_urdf
 
@@ -105,6 +105,8 @@ class Robot(RobotDynamics, TipKinematics):
         gravity: ArrayLike = DEFAULT_GRAVITY,
         damping: ArrayLike | None = None,
         armature: ArrayLike | None = None,
+        *,
+        locked_joints_replace: bool = False,
     ) -> Robot:
         """Load an arm of the example-robot-data catalogue (see :mod:`impactpb.robot.catalog`).
 
@@ -112,8 +114,10 @@ class Robot(RobotDynamics, TipKinematics):
             name: Catalogue name, e.g. ``"ur5"``, ``"panda"``; see
                 :meth:`available_example_robots`.
             tip_frame: Tip frame; default the catalogue's.
-            locked_joints: Joints to lock; None uses the catalogue's default (e.g. the Panda
-                fingers); an explicit value replaces it (``[]`` locks nothing).
+            locked_joints: Joints to lock in addition to the catalogue's default (e.g. the
+                Panda fingers); None: the default alone.
+            locked_joints_replace: ``locked_joints`` replaces the default instead (``[]``
+                then locks nothing).
             gravity: Gravity in the world frame (3,) [m/s²].
             damping: Joint viscous damping (n,) [N·m·s/rad]; None reads the URDF's.
             armature: Joint armature (rotor inertia) (n,) [kg·m²]; None = zero
@@ -132,7 +136,7 @@ class Robot(RobotDynamics, TipKinematics):
             package_dirs=package_dirs,
             gravity=gravity,
             damping=damping,
-            locked_joints=entry.locked_joints if locked_joints is None else locked_joints,
+            locked_joints=merge_locked(entry.locked_joints, locked_joints, locked_joints_replace),
             name=name,
             extra_frames=entry.extra_frames,
             armature=armature,

@@ -13,8 +13,8 @@ only then is the Pinocchio model built from the (possibly converted) XML. Rules 
 - A revolute/prismatic joint with ``lower == upper`` (the URDF default ``0 0`` that many
   exporters leave in place) is taken as *unlimited*: its limits become ±inf.
 - Link inertias must be physically valid (see :mod:`impactpb.robot.urdf_inertia`).
-- Mimic joints are loaded as independent joints (Pinocchio's default); lock them if needed
-  (:mod:`impactpb.robot.locking`).
+- Mimic joints are refused unless locked (:mod:`impactpb.robot.locking`): Pinocchio would
+  load them as independent joints, which is not the arm the URDF describes.
 - ``<dynamics damping>`` is read into ``model.damping`` (the default of ``Robot.damping``);
   ``<dynamics friction>`` (Coulomb) is read into ``model.friction`` (``Robot.urdf_friction``)
   but not modelled. URDF has no armature: ``model.armature`` is zero.
@@ -135,6 +135,7 @@ def load_urdf(
     else:
         visual_model, visual_error = None, "visual geometry not requested"
     model, visual_model, locked = lock_joints(urdf_path, model, visual_model, locked_joints)
+    _refuse_free_mimic_joints(urdf_path, root, model)
     if extra_frames:
         add_frames(urdf_path, model, extra_frames)
 
@@ -171,6 +172,23 @@ def _convert_continuous(root: ET.Element) -> list[str]:
         limit.set("velocity", limit.get("velocity", "0"))
         converted.append(str(joint.get("name")))
     return converted
+
+
+def _refuse_free_mimic_joints(path: Path, root: ET.Element, model: pin.Model) -> None:
+    """Refuse a ``<mimic>`` joint left free: Pinocchio would move it independently.
+
+    Raises:
+        URDFError: Naming the joint, the joint it mimics and the fix (lock it).
+    """
+    for joint in root.findall("joint"):
+        mimic = joint.find("mimic")
+        name = str(joint.get("name"))
+        if mimic is None or not model.existJointName(name):
+            continue
+        raise URDFError(path, (
+            f"joint {name} mimics joint {mimic.get('joint')} (<mimic>), which impactpb does "
+            f"not model: it would move as an independent joint; lock it "
+            f"(robot.locked_joints: [{name}])"))
 
 
 def _absolutise_mesh_paths(root: ET.Element, folder: Path) -> None:

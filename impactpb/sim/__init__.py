@@ -6,6 +6,8 @@ map (6), restarts the phase (8), handles sustained contact, and returns a
 :class:`Trajectory`. A single run is a batch of one through the same loop.
 
 Modules (one concept each): :mod:`~.plant` (robot + surface + impact law),
+:mod:`~.perturbations` (how the plant differs from the nominal model: restitution per
+impact, torque limit, measurement delay and noise, Coulomb friction),
 :mod:`~.settings` (run settings, initial state), :mod:`~.run_checks` (what a run checks
 first), :mod:`~.kernel` (the native RK4 / ETDRK4 step and the tip kinematics,
 ``_kernel.cpp``), :mod:`~.native_ticks` (whole ticks in the kernel), :mod:`~.kinematics`

@@ -32,12 +32,13 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from impactpb.impact import ImpactResult
+from impactpb.impact import ImpactLaw, ImpactResult
 from impactpb.sim.contact import ContactDynamics
 from impactpb.sim.events import find_first_crossing
 from impactpb.sim.hermite import hermite_critical_points, hermite_lower_bound
 from impactpb.sim.kernel import RobotKernel
 from impactpb.sim.kinematics import TipGap
+from impactpb.sim.perturbations import SampledRestitutionLaw
 from impactpb.sim.plant import Plant
 from impactpb.sim.roots import brent_root, grid_spacing, snap_root
 from impactpb.sim.settings import SimSettings
@@ -134,6 +135,8 @@ class HybridStepper:
         settings: Run settings.
         kernel: The robot's kernel (free RK4 step with damping, tip kinematics).
         batch_size: Number of robots B.
+        law: The run's impact law (default ``plant.impact_law``; a per-impact restitution
+            draws its e, :mod:`~.perturbations`).
 
     Attributes:
         in_contact: (B,) robots in sustained contact.
@@ -143,10 +146,11 @@ class HybridStepper:
     """
 
     def __init__(
-        self, plant: Plant, settings: SimSettings, kernel: RobotKernel, batch_size: int
+        self, plant: Plant, settings: SimSettings, kernel: RobotKernel, batch_size: int,
+        law: ImpactLaw | SampledRestitutionLaw | None = None,
     ) -> None:
         n = int(plant.robot.n)
-        self.law = plant.impact_law
+        self.law = plant.impact_law if law is None else law
         self.settings = settings
         self.kernel = kernel
         self.gap = TipGap(kernel, plant.surface, 1)

@@ -32,12 +32,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from impactpb.control import Controller
-from impactpb.errors import (
-    ImpactPBError,
-    SimulationError,
-    SimulationInterrupted,
-    Terminated,
-)
+from impactpb.errors import ImpactPBError, SimulationError, SimulationInterrupted, Terminated
 from impactpb.reference import Reference
 from impactpb.sim.accuracy import SAMPLE_EVERY, AccuracyMonitor, inaccuracy
 from impactpb.sim.event_recording import EventRecording
@@ -46,6 +41,7 @@ from impactpb.sim.hybrid import HybridStepper
 from impactpb.sim.kernel import BACKEND, RobotKernel, TickLog, TickPlan
 from impactpb.sim.kinematics import TipGap
 from impactpb.sim.native_ticks import native_plan, native_ticks_end
+from impactpb.sim.perturbations import start_run
 from impactpb.sim.plant import Plant
 from impactpb.sim.recorder import Recorder
 from impactpb.sim.run_checks import (
@@ -135,7 +131,8 @@ class _Run:
         self.kernel = RobotKernel(plant.robot)
         self.threads = resolve_threads(batch, settings.threads)
         self.gap = TipGap(self.kernel, plant.surface, batch)
-        self.stepper = HybridStepper(plant, settings, self.kernel, batch)
+        self.io, law = start_run(plant.perturbations, plant.impact_law, batch, n)
+        self.stepper = HybridStepper(plant, settings, self.kernel, batch, law)
         self.accuracy = AccuracyMonitor(plant.robot, self.kernel, batch)
         self.next_probe = 0  # step count at which the next accuracy probe is due
         self.recorder = Recorder(n, batch, self.batched, log_rows(initial, settings))
@@ -157,7 +154,7 @@ class _Run:
         self.nan = np.full((batch, n), np.nan)
         self.events = EventRecording(
             self.recorder, reference, controller, self.gap, self.stepper.contact, self.tau,
-            self.t_last, self.batched,
+            self.t_last, self.batched, self.io,
         )
         self.vmax = float(np.max(np.abs(initial.v)))  # largest |q̇| of the state [rad/s]
         self.steps = 0
@@ -177,7 +174,7 @@ class _Run:
         self.controller.reset(self.B)
         ticks = st.n_ticks
         plan = native_plan(st, self.controller, self.reference, self.plant.surface, self.n,
-                           self.B)
+                           self.B, perturbed=self.plant.perturbations is not None)
         k = 0
         while k < ticks:
             if plan is not None and k > 0 and self._native_ready():
@@ -268,7 +265,7 @@ class _Run:
 
     def _control(self, t: float) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Controller at tick ``t``: phases (B,), desired motion (B, n), held torque."""
-        q, v = self.read_only[0]
+        q, v = self.read_only[0] if self.io is None else self.io.measure(*self.state[0])
         phase = t - self.t_last
         if self.reference is None:
             q_d, v_d = self.nan, self.nan
@@ -278,7 +275,7 @@ class _Run:
         if not self.checked:
             check_output_shapes(q_d, v_d, tau, (self.B, self.n))
             self.checked = True
-        self.tau[:] = tau
+        self.tau[:] = tau if self.io is None else self.io.actuate(tau)
         if self.failed:
             self.tau[~self.alive] = np.nan
         self.force[:] = 0.0
@@ -299,7 +296,8 @@ class _Run:
     def _substep(self, t0: float, h: float) -> None:
         """One step of every robot, then the event path of those that may need it."""
         (q, v), (q1, v1) = self.state
-        self.vmax = self.kernel.step(q, v, self.tau, h, q1, v1, self.tip, self.threads)
+        tau = self.tau if self.io is None else self.io.plant_torque(self.tau, v)
+        self.vmax = self.kernel.step(q, v, tau, h, q1, v1, self.tip, self.threads)
         f1, fd1 = self.gap.from_tips(self.tip)
         st = self.stepper
         third = hermite_third(self.f, self.fd, f1, fd1, h)
@@ -313,7 +311,7 @@ class _Run:
             gaps = (float(self.f[i]), float(self.fd[i]), float(f1[i]), float(fd1[i]))
             try:
                 f1[i], fd1[i], events = st.advance(
-                    int(i), t0, h, q[i], v[i], self.tau[i], q1[i], v1[i], gaps,
+                    int(i), t0, h, q[i], v[i], tau[i], q1[i], v1[i], gaps,
                     float(margin[i]),
                 )
             except _FAILURES as err:

@@ -38,16 +38,19 @@ def native_plan(
     surface: Surface,
     n: int,
     batch_size: int,
+    perturbed: bool = False,
 ) -> TickPlan | None:
     """The kernel's plan when the compiled ticks can run this run, else None.
 
     Eligible: ``settings.native_ticks``, one robot, one step per tick, exactly the shipped
-    PassivityPD or RepetitiveController with diagonal gains, a CubicImpactReference and a
+    PassivityPD or RepetitiveController with diagonal gains (a scalar β, no torque_limit), a
+    CubicImpactReference and a
     Plane (what :meth:`~impactpb.sim.kernel.RobotKernel.run_ticks` reproduces operation for
-    operation).
+    operation), and an unperturbed plant (``perturbed``: the plant has
+    :class:`~impactpb.sim.perturbations.PlantPerturbations`, applied by the Python tick only).
     """
     st, ctrl, ref = settings, controller, reference
-    if not (st.native_ticks and batch_size == 1 and st.substeps == 1):
+    if perturbed or not (st.native_ticks and batch_size == 1 and st.substeps == 1):
         return None
     if type(ref) is not CubicImpactReference or type(surface) is not Plane:
         return None
@@ -56,6 +59,10 @@ def native_plan(
     kv, kp = ctrl.kv.diagonal, ctrl.kp.diagonal
     if kv is None or kp is None:
         return None
+    if isinstance(ctrl, RepetitiveController) and not isinstance(ctrl.beta, float):
+        return None  # the compiled ticks take the paper's scalar β only
+    if ctrl.torque_limit is not None:
+        return None  # nor a saturated torque
     plan = TickPlan(
         n, st.dt, st.duration, st.n_ticks, st.log_every, st.dip_margin, DIP_SAFETY,
         st.max_speed, -PHASE_TOL, np.ascontiguousarray(kv, dtype=np.float64),

@@ -10,6 +10,7 @@ from typing import Any
 
 from impactpb.impact import ImpactLaw
 from impactpb.robot import Robot
+from impactpb.sim.perturbations import PlantPerturbations
 from impactpb.surfaces import Surface
 
 __all__ = ["Plant"]
@@ -23,24 +24,33 @@ class Plant:
         surface: The surface ``f_wall`` (eq. (4)), ``f > 0`` in free space.
         restitution: Newton restitution coefficient e in [0, 1].
         impact_law: ``ImpactLaw(robot, surface, restitution)`` (eq. (6)).
+        perturbations: How the plant differs from what the controller and the reference
+            assume (:mod:`~impactpb.sim.perturbations`: per-impact restitution, torque
+            limit, measurement delay and noise, Coulomb friction), or None.
     """
 
-    __slots__ = ("robot", "surface", "restitution", "impact_law")
+    __slots__ = ("robot", "surface", "restitution", "impact_law", "perturbations")
     robot: Robot
     surface: Surface
     restitution: float
     impact_law: ImpactLaw
+    perturbations: PlantPerturbations | None
 
-    def __init__(self, robot: Robot, surface: Surface, restitution: float) -> None:
+    def __init__(
+        self, robot: Robot, surface: Surface, restitution: float,
+        perturbations: PlantPerturbations | None = None,
+    ) -> None:
         """Assemble the plant.
 
         Args:
             robot: The robot.
             surface: The surface.
             restitution: Restitution coefficient e in [0, 1] [-].
+            perturbations: The plant's perturbations (None: none).
 
         Raises:
-            ConfigError: ``restitution`` outside [0, 1] (field ``impact.restitution``).
+            ConfigError: ``restitution`` outside [0, 1] (field ``impact.restitution``), or a
+                perturbation vector does not fit the robot.
             InputError: ``robot`` is not a Robot.
             SurfaceError: ``surface`` is not a Surface.
         """
@@ -49,6 +59,9 @@ class Plant:
         object.__setattr__(self, "surface", surface)
         object.__setattr__(self, "restitution", law.restitution)
         object.__setattr__(self, "impact_law", law)
+        if perturbations is not None:
+            perturbations.check_joints(int(robot.n))
+        object.__setattr__(self, "perturbations", perturbations)
 
     def __setattr__(self, name: str, value: Any) -> None:
         raise AttributeError(f"Plant is immutable (cannot set {name!r})")
