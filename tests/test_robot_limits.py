@@ -26,9 +26,13 @@ BIG_ERROR = ["initial.dq=[0.1, -0.1, -0.1, -0.1, 0.1, 0.1]", "sim.duration=0.3"]
 
 def test_ur10_limits_read_with_yourdfpy_match_the_urdf() -> None:
     robot = Robot.from_example_robot_data("ur10")
-    np.testing.assert_array_equal(robot.velocity_limits, [2.16, 2.16, 3.15, 3.2, 3.2, 3.2])
-    np.testing.assert_array_equal(robot.effort_limits, [330, 330, 150, 54, 54, 54])
-    assert robot._limits().source == "yourdfpy"
+    urdf = robot.urdf_limits()  # yourdfpy, cross-checked against the model
+    assert urdf.source == "yourdfpy"
+    np.testing.assert_array_equal(urdf.velocity, [2.16, 2.16, 3.15, 3.2, 3.2, 3.2])
+    np.testing.assert_array_equal(urdf.effort, [330, 330, 150, 54, 54, 54])
+    # what a run uses: the model's limits, the same numbers
+    np.testing.assert_array_equal(robot.velocity_limits, urdf.velocity)
+    np.testing.assert_array_equal(robot.effort_limits, urdf.effort)
     assert not robot.effort_limits.flags.writeable
 
 

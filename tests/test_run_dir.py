@@ -85,6 +85,7 @@ def test_a_killed_run_leaves_the_earlier_or_the_new_run_whole(tmp_path: Path) ->
     rng = np.random.default_rng(7)
     env = dict(os.environ)
     seen: set[float] = set()
+    killed: list[int] = []
     for trial in range(10):
         duration = 1.0 + trial
         proc = subprocess.Popen(
@@ -97,9 +98,11 @@ def test_a_killed_run_leaves_the_earlier_or_the_new_run_whole(tmp_path: Path) ->
         proc.wait()
         t_end = _consistent(out)  # the previous run or this one, never a mix
         seen.add(t_end)
+        killed.append(proc.pid)
         stale = out.with_name("run.lock")
-        if stale.exists():  # the killed writer's lock: stale, taken over by the next run
-            assert int(stale.read_text()) == proc.pid
+        if stale.exists():  # a killed writer's lock (this one's, or an earlier one's when
+            # this one died before taking it over): stale, taken over by the next run
+            assert int(stale.read_text()) in killed
     assert len(seen) >= 2  # some kills came after the swap, some before
     assert main([*RUN, "--out", str(out), "--set", "sim.duration=0.2"]) == 0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]  # killed writers' leftovers

@@ -96,8 +96,9 @@ def _print_limits(built: BuiltExperiment) -> None:
     The peak is over ``0 ≤ s ≤ Td``, so it includes ``q̇_r(0) = Φ̂ q̇_r(Td)`` (12).
     """
     robot, ref = built.robot, built.reference
-    print(f"limits (URDF): velocity {format_vector(robot.velocity_limits)} rad/s, effort "
-          f"{format_vector(robot.effort_limits)} N·m")
+    limits = robot.urdf_limits()  # yourdfpy, cross-checked against the model
+    print(f"limits (URDF, {limits.source}): velocity {format_vector(limits.velocity)} rad/s, "
+          f"effort {format_vector(limits.effort)} N·m")
     if ref is None:
         return
     v_r = np.asarray(ref.evaluate(np.linspace(0.0, float(ref.period), 401))[1])

@@ -22,7 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from impactpb.control import Controller
-from impactpb.errors import ConfigError, SimulationError, SimulationInterrupted, Terminated
+from impactpb.errors import ConfigError, SimulationError
 from impactpb.mujoco_engine.contact import (
     DEFAULT_CONTACT_TIME,
     MIN_STEPS_PER_CONTACT,
@@ -32,6 +32,7 @@ from impactpb.mujoco_engine.contact import (
 from impactpb.mujoco_engine.episode import Episode
 from impactpb.mujoco_engine.mjcf import robot_mjcf
 from impactpb.reference import Reference
+from impactpb.sim.interrupts import execute_interruptible
 from impactpb.sim.loop import ProgressCallback
 from impactpb.sim.plant import Plant
 from impactpb.sim.recorder import Recorder
@@ -98,12 +99,7 @@ def simulate_mujoco(
     engine = {"engine": "mujoco", "contact_time": contact_time, "solref": list(ref),
               "solimp": list(SOLIMP)}
     run = _MujocoRun(plant, controller, reference, initial, settings, model, engine, progress)
-    try:
-        return run.execute()
-    except KeyboardInterrupt as err:  # Ctrl-C, or SIGTERM raised as Terminated
-        name = err.signal_name if isinstance(err, Terminated) else "SIGINT"
-        t = run.recorder.last_time
-        raise SimulationInterrupted(t, run._build(t), name) from err
+    return execute_interruptible(run)
 
 
 class _MujocoRun:

@@ -213,21 +213,37 @@ class RobotModel:
 
     @property
     def velocity_limits(self) -> FloatArray:
-        """URDF velocity limits ``|q̇_j|`` (n,) [rad/s] or [m/s] (inf: none), read-only."""
-        return self._limits().velocity
+        """Velocity limits ``|q̇_j|`` (n,) [rad/s] or [m/s] (inf: none), read-only.
+
+        The model's (Pinocchio reads the URDF's ``<limit velocity>``);
+        :meth:`urdf_limits` reads them with yourdfpy and cross-checks.
+        """
+        return self._model_limits().velocity
 
     @property
     def effort_limits(self) -> FloatArray:
-        """URDF effort limits ``|τ_j|`` (n,) [N·m] or [N] (inf: none), read-only."""
-        return self._limits().effort
+        """Effort limits ``|τ_j|`` (n,) [N·m] or [N] (inf: none), read-only (as above)."""
+        return self._model_limits().effort
 
-    def _limits(self) -> JointLimits:
-        """The joint limits, read on first use (yourdfpy, cross-checked by Pinocchio)."""
+    def _model_limits(self) -> JointLimits:
+        """The model's joint limits, read on first use."""
         cached: JointLimits | None = getattr(self, "_joint_limits", None)
         if cached is None:
-            cached = joint_limits(self._model, self._joint_names, self._urdf_path)
+            cached = joint_limits(self._model, self._joint_names, None)
             self._joint_limits = cached
         return cached
+
+    def urdf_limits(self) -> JointLimits:
+        """The URDF's velocity and effort limits read with yourdfpy, cross-checked.
+
+        yourdfpy (and the trimesh it imports: about a second) is loaded only here, so a
+        run does not pay for it; ``impactpb check`` calls it.
+
+        Raises:
+            URDFError: yourdfpy cannot read the URDF, or its limits disagree with the
+                model's.
+        """
+        return joint_limits(self._model, self._joint_names, self._urdf_path)
 
     @property
     def tip_frame(self) -> str:

@@ -15,7 +15,8 @@ first), :mod:`~.kernel` (the native RK4 / ETDRK4 step and the tip kinematics,
 dip margin), :mod:`~.roots` (event-time root finding), :mod:`~.events` (the first event of a
 step), :mod:`~.contact` (constrained dynamics and projection), :mod:`~.hybrid` (one robot
 through one step with its events), :mod:`~.event_recording` (events into the log and the
-controller), :mod:`~.accuracy` (the integration-error estimate), :mod:`~.loop` (the
+controller), :mod:`~.accuracy` (the integration-error estimate), :mod:`~.interrupts` (a run's end on
+Ctrl-C or SIGTERM), :mod:`~.loop` (the
 simulation loop, ``simulate``), :mod:`~.recorder` and :mod:`~.trajectory` (the log and its
 file).
 """

@@ -32,12 +32,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from impactpb.control import Controller
-from impactpb.errors import ImpactPBError, SimulationError, SimulationInterrupted, Terminated
+from impactpb.errors import ImpactPBError, SimulationError
 from impactpb.reference import Reference
 from impactpb.sim.accuracy import SAMPLE_EVERY, AccuracyMonitor, inaccuracy
 from impactpb.sim.event_recording import EventRecording
 from impactpb.sim.hermite import dip_margin, hermite_lower_bound, hermite_third
 from impactpb.sim.hybrid import HybridStepper
+from impactpb.sim.interrupts import execute_interruptible
 from impactpb.sim.kernel import BACKEND, RobotKernel, TickLog, TickPlan
 from impactpb.sim.kinematics import TipGap
 from impactpb.sim.native_ticks import native_plan, native_ticks_end
@@ -97,13 +98,7 @@ def simulate(
             during the run; ``.trajectory`` holds the rows logged so far.
     """
     check_arguments(plant, controller, reference, initial, settings)
-    run = _Run(plant, controller, reference, initial, settings, progress)
-    try:
-        return run.execute()
-    except KeyboardInterrupt as err:  # Ctrl-C, or SIGTERM raised as Terminated
-        name = err.signal_name if isinstance(err, Terminated) else "SIGINT"
-        t = run.recorder.last_time
-        raise SimulationInterrupted(t, run._build(t), name) from err
+    return execute_interruptible(_Run(plant, controller, reference, initial, settings, progress))
 
 
 def _read_only(a: FloatArray) -> FloatArray:
