@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -197,3 +198,38 @@ def test_start_run_without_perturbations_keeps_the_plants_law() -> None:
     assert io is None and law is b.plant.impact_law
     io, law = start_run(PlantPerturbations(restitution_range=(0.3, 0.7)), law, 1, 2)
     assert io is None and law is not b.plant.impact_law
+
+
+def test_plant_robot_from_another_urdf_is_that_arm(tmp_path: Path) -> None:
+    """A URDF whose link2 is 20 % heavier is the plant the mass scale [1, 1.2] makes."""
+    import re
+
+    from impactpb.shipped import robot_path
+
+    text = robot_path("uemura_2link").read_text()
+    masses = re.findall(r'<mass value="([0-9.eE+-]+)"', text)
+    heavier = text.replace(f'<mass value="{masses[1]}"',
+                           f'<mass value="{float(masses[1]) * 1.2!r}"', 1)
+    urdf = tmp_path / "heavier_2link.urdf"
+    urdf.write_text(heavier)
+    base = ["sim.duration=2"]
+    by_urdf = ipb.load_experiment("paper_2link", overrides=[*base, f"plant.robot.urdf={urdf}"])
+    by_scale = ipb.load_experiment("paper_2link",
+                                   overrides=[*base, "plant.robot.mass_scale=[1.0, 1.2]"])
+    a, b = by_urdf.build(), by_scale.build()
+    assert a.plant.robot is not a.robot  # the design and the controller keep the nominal arm
+    np.testing.assert_allclose(a.plant.robot.mass_matrix([0.3, -0.2]),
+                               b.plant.robot.mass_matrix([0.3, -0.2]), rtol=1e-12)
+    ta, tb = a.run(), b.run()
+    np.testing.assert_allclose(np.asarray(ta.q), np.asarray(tb.q), rtol=0, atol=1e-9)
+    assert a.experiment.config.plant.robot.urdf == str(urdf)
+
+
+def test_plant_robot_urdf_with_other_joints_is_refused(tmp_path: Path) -> None:
+    from impactpb.shipped import robot_path
+
+    text = robot_path("uemura_2link").read_text().replace('name="joint2"', 'name="elbow"')
+    urdf = tmp_path / "renamed.urdf"
+    urdf.write_text(text)
+    with pytest.raises(ConfigError, match="plant.robot.urdf: .*not the nominal arm's"):
+        ipb.load_experiment("paper_2link", overrides=[f"plant.robot.urdf={urdf}"]).build()

@@ -20,6 +20,7 @@ import numpy as np
 from impactpb.config.schema import ExperimentConfig
 from impactpb.config.schema_adaptive import PhiHatAdaptive
 from impactpb.config.schema_plant import PlantConfig
+from impactpb.config.schema_robot import RobotConfig
 from impactpb.errors import ConfigError
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
@@ -49,8 +50,29 @@ def _per_joint(value: float | list[float], field: str, n: int) -> FloatArray:
     return arr
 
 
-def plant_robot(robot: Robot, pc: PlantConfig) -> Robot:
-    """The plant's arm: scaled link masses and inertias, viscous friction added to D.
+def _other_arm(robot: Robot, rc: RobotConfig, urdf: str) -> Robot:
+    """The arm of ``plant.robot.urdf``, loaded as the nominal one; its joints must match.
+
+    Raises:
+        URDFError: The URDF cannot be loaded.
+        ConfigError: Its free joints are not the nominal arm's (names and order).
+    """
+    from impactpb.config.build_plant import load_robot
+
+    other = load_robot(rc.model_copy(update={"urdf": urdf, "example_robot_data": None,
+                                             "tip_frame": robot.tip_frame}))
+    if tuple(other.joint_names) != tuple(robot.joint_names):
+        raise ConfigError("plant.robot.urdf", f"{urdf}: its free joints "
+                          f"{list(other.joint_names)} are not the nominal arm's "
+                          f"{list(robot.joint_names)}")
+    return other
+
+
+def plant_robot(robot: Robot, pc: PlantConfig, rc: RobotConfig | None = None) -> Robot:
+    """The plant's arm: another URDF, scaled links, viscous friction added to D.
+
+    ``plant.robot.urdf`` replaces the nominal arm (loaded with the ``robot`` section's
+    settings, ``rc``); the factors then apply to it.
 
     Joint j's body (its link with the fixed children Pinocchio merged into it) gets
     mass ``s_m,j m`` and rotational inertia about its centre of mass ``s_I,j I_c``; the
@@ -59,6 +81,10 @@ def plant_robot(robot: Robot, pc: PlantConfig) -> Robot:
     Raises:
         ConfigError: A scale vector does not fit the robot.
     """
+    if pc.robot is not None and pc.robot.urdf is not None:
+        if rc is None:
+            raise ConfigError("plant.robot.urdf", "needs the robot section to load the arm")
+        robot = _other_arm(robot, rc, pc.robot.urdf)
     n = int(robot.n)
     scale = pc.robot
     viscous = pc.friction.viscous if pc.friction is not None else 0.0
@@ -111,7 +137,7 @@ def build_plant(robot: Robot, surface: Surface, cfg: ExperimentConfig) -> Plant:
         noise_v=0.0 if pc.noise is None else pc.noise.v, coulomb=_vector(coulomb),
         coulomb_speed=0.01 if friction is None else friction.coulomb_speed, seed=pc.seed,
     )
-    return Plant(plant_robot(robot, pc), surface, e, pert if pert.active else None)
+    return Plant(plant_robot(robot, pc, cfg.robot), surface, e, pert if pert.active else None)
 
 
 def run_reference(design: DesignedReference, cfg: ExperimentConfig) -> Reference:

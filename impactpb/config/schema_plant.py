@@ -7,8 +7,9 @@ what the simulator integrates (:mod:`impactpb.sim.perturbations`):
 ============== ==========================================================================
 restitution    the plant's e [-]: a number in [0, 1], or ``{uniform: [lo, hi]}`` drawn
                at every impact
-robot          ``{mass_scale, inertia_scale}``: factors on every link's mass and rotational
-               inertia about its centre of mass (one number, or one per joint's child link)
+robot          ``{urdf, mass_scale, inertia_scale}``: another URDF for the plant's arm,
+               and factors on every link's mass and rotational inertia about its centre of
+               mass (one number, or one per joint's child link)
 torque_limit   saturation ``|τ_j| ≤ τ_max`` [N·m] (one number or one per joint)
 delay          measurement delay in whole control ticks
 noise          ``{q [rad], v [rad/s]}``: standard deviations of Gaussian measurement noise
@@ -66,8 +67,17 @@ class RestitutionUniform(StrictModel):
 
 
 class PlantRobotScale(StrictModel):
-    """Scale factors on the links of the plant's arm (the design uses the nominal arm)."""
+    """The plant's arm: another URDF and/or scale factors on its links.
 
+    The design and the controller use the nominal arm.
+    """
+
+    urdf: str | None = Field(
+        default=None, description="A different URDF for the plant's arm [path, relative to "
+        "the config file]: loaded with the robot section's tip frame, gravity, locked joints, "
+        "package dirs and damping; its joints must be the nominal arm's, by name and order; "
+        "null: the nominal URDF."
+    )
     mass_scale: _PerJoint = Field(
         default=1.0, description="Factor on each link's mass [-]: one value for all, or "
         "one per joint (the link that joint moves, with its fixed children)."

@@ -118,10 +118,13 @@ def resolve_paths_and_defaults(
         updates["urdf"] = _resolve_path(robot.urdf, base)
     updates["package_dirs"] = [_resolve_path(d, base) for d in robot.package_dirs]
     name = config.name if config.name is not None else _default_name(src)
-    return config.model_copy(
-        update={
-            "name": name,
-            "robot": robot.model_copy(update=updates),
-            "initial": config.initial.resolved(),
-        }
-    )
+    resolved: dict[str, Any] = {
+        "name": name,
+        "robot": robot.model_copy(update=updates),
+        "initial": config.initial.resolved(),
+    }
+    plant = getattr(config, "plant", None)
+    if plant is not None and plant.robot is not None and plant.robot.urdf is not None:
+        arm = plant.robot.model_copy(update={"urdf": _resolve_path(plant.robot.urdf, base)})
+        resolved["plant"] = plant.model_copy(update={"robot": arm})
+    return config.model_copy(update=resolved)
