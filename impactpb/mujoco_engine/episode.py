@@ -19,7 +19,7 @@ from impactpb.impact import ImpactResult
 from impactpb.sim.hybrid import Impact
 from impactpb.sim.plant import Plant
 
-__all__ = ["Episode"]
+__all__ = ["Episode", "normal_row"]
 
 FloatArray = NDArray[np.float64]
 
@@ -66,7 +66,7 @@ class Episode:
                 v_post: FloatArray) -> ImpactResult:
         robot = self.plant.robot
         mass, mass_post = robot.mass_matrix(q), robot.mass_matrix(q_post)
-        jn, jn_post = self._normal_row(q), self._normal_row(q_post)
+        jn, jn_post = normal_row(self.plant, q), normal_row(self.plant, q_post)
         m_eff = 1.0 / float(jn @ np.linalg.solve(mass, jn))
         speed_pre, speed_post = float(jn @ v_pre), float(jn_post @ v_post)
         return ImpactResult(
@@ -76,8 +76,9 @@ class Episode:
             normal_speed_pre=speed_pre, normal_speed_post=speed_post, effective_mass=m_eff,
         )
 
-    def _normal_row(self, q: FloatArray) -> FloatArray:
-        """``Jn = n(x(q))ᵀ J(q)`` (n,) [m/rad]."""
-        robot = self.plant.robot
-        normal = np.asarray(self.plant.surface.normal(robot.tip_position(q)))
-        return normal @ np.asarray(robot.tip_jacobian(q)).reshape(3, robot.n)
+
+def normal_row(plant: Plant, q: FloatArray) -> FloatArray:
+    """``Jn = n(x(q))ᵀ J(q)`` (n,) [m/rad]: the tip's normal speed is ``Jn q̇``."""
+    robot = plant.robot
+    normal = np.asarray(plant.surface.normal(robot.tip_position(q)))
+    return normal @ np.asarray(robot.tip_jacobian(q)).reshape(3, robot.n)

@@ -21,22 +21,33 @@ from impactpb.errors import ConfigError
 if TYPE_CHECKING:  # pragma: no cover
     from impactpb.surfaces import Surface
 
-__all__ = ["TIP_RADIUS", "surface_geoms"]
+__all__ = ["TIP_RADIUS", "numbers", "quaternion", "surface_geoms"]
 
 #: Radius of the tip's collision sphere [m].
 TIP_RADIUS = 1e-3
 _SURFACE = 'contype="0" conaffinity="1"'
 
 
-def _vec(a: Any) -> str:
+def numbers(a: Any) -> str:
+    """An MJCF list of numbers, each to full double precision."""
     return " ".join(f"{float(x):.17g}" for x in np.asarray(a, dtype=float).ravel())
+
+
+def _mjcf_quat(q: Any) -> str:
+    """A Pinocchio quaternion as MJCF's ``w x y z``."""
+    return numbers([q.w, q.x, q.y, q.z])
+
+
+def quaternion(rotation: Any) -> str:
+    """The MJCF quaternion (w x y z) of a rotation matrix."""
+    return _mjcf_quat(pin.Quaternion(np.asarray(rotation, dtype=float)))
 
 
 def _z_onto(direction: Any) -> str:
     """The quaternion (w x y z) turning the local z axis onto ``direction``."""
     d = np.asarray(direction, dtype=float)
-    q = pin.Quaternion.FromTwoVectors(np.array([0.0, 0.0, 1.0]), d / np.linalg.norm(d))
-    return _vec([q.w, q.x, q.y, q.z])
+    return _mjcf_quat(pin.Quaternion.FromTwoVectors(np.array([0.0, 0.0, 1.0]),
+                                                    d / np.linalg.norm(d)))
 
 
 def _shrunk(value: float, what: str) -> float:
@@ -53,22 +64,22 @@ def _geom(spec: dict[str, Any], index: int) -> str:
     if kind == "plane":
         n = np.asarray(spec["normal"], dtype=float)
         pos = np.asarray(spec["point"], dtype=float) - TIP_RADIUS * n / np.linalg.norm(n)
-        return (f'<geom {name} type="plane" size="0 0 1" pos="{_vec(pos)}" '
+        return (f'<geom {name} type="plane" size="0 0 1" pos="{numbers(pos)}" '
                 f'quat="{_z_onto(n)}" {_SURFACE}/>')
     if kind == "sphere":
         radius = _shrunk(spec["radius"], "the sphere's radius")
-        return (f'<geom {name} type="sphere" size="{radius:.17g}" pos="{_vec(spec["center"])}" '
+        return (f'<geom {name} type="sphere" size="{radius:.17g}" pos="{numbers(spec["center"])}" '
                 f'{_SURFACE}/>')
     if kind == "box":
         half = [_shrunk(h, "a box half extent") for h in spec["half_extents"]]
-        quat = pin.Quaternion(np.asarray(spec["rotation"], dtype=float))
-        return (f'<geom {name} type="box" size="{_vec(half)}" pos="{_vec(spec["center"])}" '
-                f'quat="{_vec([quat.w, quat.x, quat.y, quat.z])}" {_SURFACE}/>')
+        return (f'<geom {name} type="box" size="{numbers(half)}" '
+                f'pos="{numbers(spec["center"])}" quat="{quaternion(spec["rotation"])}" '
+                f'{_SURFACE}/>')
     if kind == "cylinder":
         size = [_shrunk(spec["radius"], "the cylinder's radius"),
                 _shrunk(spec["half_length"], "the cylinder's half length")]
-        return (f'<geom {name} type="cylinder" size="{_vec(size)}" '
-                f'pos="{_vec(spec["center"])}" quat="{_z_onto(spec["axis"])}" {_SURFACE}/>')
+        return (f'<geom {name} type="cylinder" size="{numbers(size)}" '
+                f'pos="{numbers(spec["center"])}" quat="{_z_onto(spec["axis"])}" {_SURFACE}/>')
     raise ConfigError("surface", f"a '{kind}' surface has no MuJoCo geometry (plane, sphere, "
                       "box, cylinder and unions of them do)")
 

@@ -18,22 +18,13 @@ import numpy as np
 import pinocchio as pin
 
 from impactpb.errors import ConfigError
-from impactpb.mujoco_engine.geometry import TIP_RADIUS, surface_geoms
+from impactpb.mujoco_engine.geometry import TIP_RADIUS, numbers, quaternion, surface_geoms
 
 if TYPE_CHECKING:  # pragma: no cover
     from impactpb.robot import Robot
     from impactpb.surfaces import Surface
 
 __all__ = ["compare_models", "robot_mjcf"]
-
-
-def _vec(a: Any) -> str:
-    return " ".join(f"{float(x):.17g}" for x in np.asarray(a).ravel())
-
-
-def _quat(rotation: np.ndarray) -> str:
-    q = pin.Quaternion(np.asarray(rotation))
-    return _vec([q.w, q.x, q.y, q.z])
 
 
 def _joint(robot: Robot, i: int) -> str:
@@ -50,7 +41,7 @@ def _joint(robot: Robot, i: int) -> str:
     kind, axis = ("hinge", motion[3:]) if np.linalg.norm(motion[3:]) > 0.5 else (
         "slide", motion[:3])
     k = jmodel.idx_v
-    return (f'<joint name="{model.names[i]}" type="{kind}" axis="{_vec(axis)}" limited="false" '
+    return (f'<joint name="{model.names[i]}" type="{kind}" axis="{numbers(axis)}" limited="false" '
             f'damping="{float(robot.damping[k]):.17g}" '
             f'armature="{float(model.armature[k]):.17g}"/>')
 
@@ -62,8 +53,8 @@ def _inertial(robot: Robot, i: int) -> str:
                           "zero mass; MuJoCo needs a positive mass on every moving body")
     full = np.asarray(inertia.inertia)
     six = [full[0, 0], full[1, 1], full[2, 2], full[0, 1], full[0, 2], full[1, 2]]
-    return (f'<inertial pos="{_vec(inertia.lever)}" mass="{inertia.mass:.17g}" '
-            f'fullinertia="{_vec(six)}"/>')
+    return (f'<inertial pos="{numbers(inertia.lever)}" mass="{inertia.mass:.17g}" '
+            f'fullinertia="{numbers(six)}"/>')
 
 
 def _bodies(robot: Robot, parent: int) -> list[str]:
@@ -75,12 +66,12 @@ def _bodies(robot: Robot, parent: int) -> list[str]:
         if model.parents[i] != parent:
             continue
         placement = model.jointPlacements[i]
-        out.append(f'<body name="{model.names[i]}" pos="{_vec(placement.translation)}" '
-                   f'quat="{_quat(placement.rotation)}">')
+        out.append(f'<body name="{model.names[i]}" pos="{numbers(placement.translation)}" '
+                   f'quat="{quaternion(placement.rotation)}">')
         out += [_joint(robot, i), _inertial(robot, i)]
         if tip.parentJoint == i:
             out.append(f'<geom name="tip" type="sphere" size="{TIP_RADIUS:.17g}" '
-                       f'pos="{_vec(tip.placement.translation)}" contype="1" '
+                       f'pos="{numbers(tip.placement.translation)}" contype="1" '
                        'conaffinity="0" mass="0"/>')
         out += _bodies(robot, i)
         out.append("</body>")
@@ -103,11 +94,11 @@ def robot_mjcf(
     Raises:
         ConfigError: A joint or a surface MuJoCo cannot represent.
     """
-    contact = f'solref="{_vec(solref)}" solimp="{_vec(solimp)}"'
+    contact = f'solref="{numbers(solref)}" solimp="{numbers(solimp)}"'
     lines = [
         '<mujoco model="impactpb">',
         '<compiler angle="radian" inertiafromgeom="false" balanceinertia="false"/>',
-        f'<option timestep="{timestep:.17g}" integrator="RK4" gravity="{_vec(robot.gravity)}">',
+        f'<option timestep="{timestep:.17g}" integrator="RK4" gravity="{numbers(robot.gravity)}">',
         '<flag filterparent="disable"/>',
         "</option>",
         f"<default><geom {contact} condim=\"1\"/></default>",

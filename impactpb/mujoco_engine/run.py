@@ -29,7 +29,7 @@ from impactpb.mujoco_engine.contact import (
     SOLIMP,
     solref,
 )
-from impactpb.mujoco_engine.episode import Episode
+from impactpb.mujoco_engine.episode import Episode, normal_row
 from impactpb.mujoco_engine.mjcf import robot_mjcf
 from impactpb.reference import Reference
 from impactpb.sim.interrupts import execute_interruptible
@@ -131,10 +131,8 @@ class _MujocoRun:
 
     def _check_initial(self) -> None:
         """A tip inside the surface (or on it, moving in) is a PenetrationError."""
-        robot, q, v = self.plant.robot, self.data.qpos.copy(), self.data.qvel.copy()
-        x = robot.tip_position(q)
-        normal = np.asarray(self.plant.surface.normal(x))
-        fd = float(normal @ np.asarray(robot.tip_jacobian(q)).reshape(3, self.n) @ v)
+        q, v = self.data.qpos.copy(), self.data.qvel.copy()
+        fd = float(normal_row(self.plant, q) @ v)
         check_initial(np.array([self.gap(q)]), np.array([fd]), self.settings, False)
 
     def gap(self, q: FloatArray) -> float:
