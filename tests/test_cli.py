@@ -66,7 +66,8 @@ UNION_WITH_BUMP = {
 BAD_INPUTS: list[tuple[str, dict[str, Any], str]] = [
     ("unknown key", {"controller.kpp": [25, 4]},
      r"^error: controller\.kpp: unknown key \(did you mean 'kp'\? allowed: type, gains, kv, "
-     r"kp, torque_limit, alpha, beta\) \(exp\.yaml, line \d+\)$"),
+     r"kp, torque_limit, alpha, beta, update, filter, filter_cutoff, leakage\) "
+     r"\(exp\.yaml, line \d+\)$"),
     ("wrong type", {"sim.duration": "twenty"},
      r"^error: sim\.duration: expected a number, got 'twenty' \(exp\.yaml, line \d+\)$"),
     ("wrong number of gains", {"controller.kv": [5, 2, 1]},

@@ -29,7 +29,15 @@ from impactpb.errors import ConfigError
 # (mutation of the raw config, expected field, expected message start)
 SCHEMA_CASES: list[tuple[str, Any, str, str]] = [
     ("controller.kpp", [1, 2], "controller.kpp", "unknown key (did you mean 'kp'? allowed: "
-                                                 "type, gains, kv, kp, torque_limit, alpha, beta)"),
+                                                 "type, gains, kv, kp, torque_limit, alpha, beta, "
+                                                 "update, filter, filter_cutoff, leakage)"),
+    ("controller.filter", "butterworth", "controller.filter",
+     "expected 'none' or 'gaussian', got 'butterworth'"),
+    ("controller.update", "exact", "controller.update",
+     "expected 'causal' or 'literal', got 'exact'"),
+    ("controller.filter_cutoff", 0, "controller.filter_cutoff", "expected a value > 0"),
+    ("controller.leakage", 1, "controller.leakage", "expected a value < 1"),
+    ("controller.leakage", -0.5, "controller.leakage", "expected a value >= 0"),
     ("extra", 1, "extra", "unknown key (allowed: name, robot, surface"),
     ("sim.duration", "long", "sim.duration", "expected a number, got 'long'"),
     ("sim.duration", True, "sim.duration", "expected a number, got True"),

@@ -7,6 +7,7 @@ import math
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -25,6 +26,9 @@ from impactpb.control import (
 from impactpb.errors import ConfigError
 
 CONTROL_DIR = Path(control.__file__).parent
+
+#: The literal law (33): the error of the same tick, no robustness filter, no leakage.
+LITERAL: dict[str, Any] = {"update": "literal", "filter": "none", "leakage": 0.0}
 
 # ----------------------------------------------------------------------------- model-free
 
@@ -240,7 +244,8 @@ def _run_cycle(
 def test_fig3_variable_cycle_rule() -> None:
     """Paper Fig. 3: T1 = 0.8, T2 = 1.1, T3 = 0.9 -> in cycle 4, m = 3, 2, none."""
     dt = 0.01
-    ctrl = RepetitiveController(0.0, 0.0, alpha=0.0, beta=1.0, dt=dt, horizon=1.3, n=1)
+    ctrl = RepetitiveController(0.0, 0.0, alpha=0.0, beta=1.0, dt=dt, horizon=1.3, n=1,
+                                **LITERAL)
     ctrl.reset(1)
     lengths = [0.8, 1.1, 0.9]
     errors = [1.0, 10.0, 100.0]  # distinct, identifiable velocity errors per cycle
@@ -279,7 +284,8 @@ def test_fig3_variable_cycle_rule() -> None:
 
 
 def test_record_uses_alpha_and_beta() -> None:
-    ctrl = RepetitiveController([2.0], [3.0], alpha=5.0, beta=0.5, dt=0.01, horizon=1.0)
+    ctrl = RepetitiveController([2.0], [3.0], alpha=5.0, beta=0.5, dt=0.01, horizon=1.0,
+                                **LITERAL)
     _run_cycle(ctrl, 0.5, 0.0, lambda s: 0.2, lambda s: 0.1)
     # w_1 = 0 - beta (dv + alpha dq) = -0.5 (0.2 + 0.5) = -0.35
     assert ctrl.feedforward(0.25, robot=0)[0] == pytest.approx(-0.35, abs=1e-14)
@@ -290,7 +296,8 @@ def test_record_uses_alpha_and_beta() -> None:
 
 
 def test_entries_after_cycle_end_not_committed_and_beyond_horizon() -> None:
-    ctrl = RepetitiveController([0.0], [0.0], alpha=0.0, beta=1.0, dt=0.01, horizon=0.5)
+    ctrl = RepetitiveController([0.0], [0.0], alpha=0.0, beta=1.0, dt=0.01, horizon=0.5,
+                                **LITERAL)
     one = np.ones((1, 1))
     zero = np.zeros((1, 1))
     ctrl.torque(np.array([0.2]), zero, one, zero, zero)
@@ -310,7 +317,7 @@ def test_entries_after_cycle_end_not_committed_and_beyond_horizon() -> None:
 
 def test_batch_rows_independent_and_history() -> None:
     ctrl = RepetitiveController([1.0, 1.0], [1.0, 1.0], alpha=1.0, beta=1.0, dt=0.01,
-                                horizon=1.0)
+                                horizon=1.0, **LITERAL)
     ctrl.reset(3)
     q = np.array([[0.1, 0.0], [0.0, 0.2], [0.3, 0.3]])
     z = np.zeros((3, 2))
@@ -450,7 +457,8 @@ def test_memory_holds_latest_cycle_reaching_each_grid_point(
 ) -> None:
     """After any cycles, grid point k holds w of the latest cycle m with T_m >= k dt (33)."""
     dt = 0.01
-    ctrl = RepetitiveController(0.0, 0.0, alpha=0.0, beta=1.0, dt=dt, horizon=0.25, n=1)
+    ctrl = RepetitiveController(0.0, 0.0, alpha=0.0, beta=1.0, dt=dt, horizon=0.25, n=1,
+                                **LITERAL)
     errors = [2.0**j for j in range(len(lengths))]
     for length, err, off in zip(lengths, errors, offsets, strict=False):
         _run_cycle(ctrl, length, off * dt, lambda s, e=err: e)
@@ -505,3 +513,4 @@ def test_repetitive_single_path_is_bitwise_the_batched_path() -> None:
     tau = one.torque(np.array([5.0]), q[:1], v[:1], q_d[:1], v_d[:1])
     np.testing.assert_array_equal(tau, PassivityPD([5.0, 2.0], [25.0, 4.0]).torque(
         np.array([5.0]), q[:1], v[:1], q_d[:1], v_d[:1]))
+

@@ -94,17 +94,17 @@ def test_config_runs_for_one_second(path: Path) -> None:
 
 # ---------------------------------------------------------------------- (3) convergence
 
-# config -> (tolerance on max |Δq| over the last 5 s [rad], value measured when tuned [rad],
+# config -> (tolerance on max |Δq| over the last 5 s [rad], value measured (update: causal) [rad],
 #            fewest impacts expected over the run)
 CONVERGENCE = {
     # UR5 on a table, 4 kHz; PD alone with the same gains: 0.035 rad
-    config_path("ur5_hammer_table"): (0.010, 0.0063, 19),
+    config_path("ur5_hammer_table"): (0.010, 0.0062, 19),
     # Panda on a ball, 5 kHz; PD alone: 0.078 rad
-    config_path("panda_strike_sphere"): (0.0075, 0.0040, 18),
+    config_path("panda_strike_sphere"): (0.0075, 0.0044, 18),
     # double pendulum on a wall, 1 kHz; PD alone: 0.34 rad
-    config_path("double_pendulum_wall"): (0.0018, 0.00096, 18),
+    config_path("double_pendulum_wall"): (0.00035, 0.00019, 18),
     # user 3-link URDF on a table, 1 kHz; PD alone: 0.069 rad
-    USER_CONFIGS_DIR / "user_three_link_table.yaml": (0.0075, 0.0044, 19),
+    USER_CONFIGS_DIR / "user_three_link_table.yaml": (0.0075, 0.0038, 19),
 }
 
 

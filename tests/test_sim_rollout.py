@@ -87,6 +87,28 @@ def test_native_ticks_reproduce_the_python_loop(
             np.testing.assert_allclose(h_fast, h_slow, rtol=0, atol=TOL)
 
 
+@pytest.mark.parametrize("overrides", [
+    ["controller.filter=gaussian", "controller.filter_cutoff=40", "controller.leakage=0.01"],
+    ["controller.update=literal", "controller.filter=none"],
+    ["controller.update=literal", "controller.filter=gaussian"],
+], ids=["causal-gaussian-leakage", "literal", "literal-gaussian"])
+def test_native_ticks_reproduce_the_python_loop_with_every_learning_rule(
+    overrides: list[str],
+) -> None:
+    """The update rules and the Q-filter act at cycle commits, in Python, on the buffers the
+    native ticks write: both paths give the same run and the same memory."""
+    b = ipb.load_experiment("paper_2link", overrides=["sim.duration=5", *overrides]).build()
+    fast, controller, _ = _run(b, True)
+    memory = np.array(controller.memory)
+    offset = np.array(controller.cycle_memory.phase_offset)
+    slow, controller, _ = _run(b, False)
+    assert int(fast.impact_count) == int(slow.impact_count) >= 3
+    _assert_agree(fast, slow)
+    assert np.abs(memory).max() > 0.0
+    np.testing.assert_allclose(memory, controller.memory, rtol=0, atol=TOL)
+    np.testing.assert_array_equal(offset, controller.cycle_memory.phase_offset)
+
+
 def test_native_ticks_with_log_every_and_a_batch_of_one() -> None:
     b = _built("paper_2link", 3.0)
     _assert_agree(_run(b, True, log_every=3)[0], _run(b, False, log_every=3)[0])

@@ -79,10 +79,13 @@ def _repetitive(config: ExperimentConfig, gains: ControllerGains, n: int,
 
     horizon, dt = _horizon_and_dt(config)
     assert gains.alpha is not None and gains.beta is not None
+    c = config.controller
+    assert isinstance(c, RepetitiveControllerConfig)
     try:
         return RepetitiveController(
             gains.kv, gains.kp, alpha=gains.alpha, beta=gains.beta, dt=dt, horizon=horizon, n=n,
-            torque_limit=limit,
+            torque_limit=limit, update=c.update, filter=c.filter,
+            filter_cutoff=c.filter_cutoff, leakage=c.leakage,
         )
     except ConfigError as err:
         if err.field in ("controller.dt", "controller.horizon"):

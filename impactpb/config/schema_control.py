@@ -242,6 +242,30 @@ class RepetitiveControllerConfig(StrictModel):
         description="Learning gain β of eq. (33): a number (the paper), n per-joint values "
         "or an n x n PSD matrix [N·m·s/rad]; null: derived (gains: auto).",
     )
+    update: Literal["causal", "literal"] = Field(
+        default="causal",
+        description="Sampled form of the learning update (33): 'causal' (the feedforward "
+        "of tick k learns from the error of tick k+1, the first one it acts on, and the "
+        "memory follows the tick lattice across impacts; stable on long runs) or "
+        "'literal' (the error of the same tick: diverges after a few hundred cycles).",
+    )
+    filter: Literal["none", "gaussian"] = Field(
+        default="none",
+        description="Robustness (Q-) filter of the learned feedforward, applied over the "
+        "phase grid at each cycle commit: 'none' or 'gaussian' (zero-phase Gaussian "
+        "low-pass, -3 dB at filter_cutoff; stops the learning, and any mode, above it). "
+        "The literal law (33) is update: literal, filter: none.",
+    )
+    filter_cutoff: float = Field(
+        default=20.0, gt=0,
+        description="-3 dB frequency of the Gaussian Q-filter [Hz] (gain 1/4 at twice "
+        "it); ignored with filter: none.",
+    )
+    leakage: float = Field(
+        default=0.0, ge=0, lt=1,
+        description="Leakage γ of the update u <- (1 - γ) u + increment at each commit [-] "
+        "(0: none; bounds every mode but leaves a steady error).",
+    )
 
     @field_validator("kv", "kp", "beta")
     @classmethod

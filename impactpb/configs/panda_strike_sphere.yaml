@@ -49,16 +49,26 @@ controller:
   kp: [600.0, 600.0, 600.0, 600.0, 600.0, 600.0, 600.0]
   alpha: 40.0                              # choice: weight of dq in (33); beta*alpha = 120 N·m/rad
   beta: 3.0                                # choice: learning gain; see sim.control_rate
+  # Choice: the zero-phase Gaussian Q-filter at 20 Hz on the learned feedforward. Joints 1
+  # and 3 are nearly aligned (M13 = 1.26 kg m^2 next to M11 = 1.25, M33 = 1.31), so alpha*M
+  # couples them by ~50 N·m·s/rad, more than kv: Kv - alpha*M - beta/2 is indefinite (the
+  # linear form of eq. (35) fails, smallest eigenvalue -43) and a ~5 Hz mode of the two
+  # joints grows ~0.7 % per cycle under any sampling of (33) (max |dq| 0.0013 rad at 150 s,
+  # 0.022 rad at 600 s without the filter). Learning only below 20 Hz stops it (0.0016 rad
+  # at 600 s and falling) for 10 % more error at 20 s (0.0044 rad instead of 0.0039).
+  filter: gaussian
+  filter_cutoff: 20.0
 initial:
   # Choice: 0.05-0.1 rad on the heavy joints, 0.02 rad on the wrist (600 × 0.02 = 12 N·m,
   # the wrist's torque limit). The hand starts 0.082 m from the ball; ddq = 0: q'(0) = q_r'(0).
   dq: [0.05, 0.1, 0.05, -0.1, 0.02, -0.02, 0.02]
   ddq: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
-# Choice: a 5 kHz digital controller. Eq. (33) sampled on the control ticks learns from the
-# error at the same tick as the feedforward it corrects, one tick after that feedforward
-# acted, so its fastest (Nyquist) mode grows by about 1 + beta*dt / (2*lambda_min(M)) per
-# cycle; lambda_min(M) = 0.0064 kg m^2 (joint 7, the flange, whose axis passes through the
-# TCP). At 5 kHz with beta = 3 it grows ~5 % per cycle. At 1 kHz the sampled PD itself is
-# unstable with these gains (the flange and the nearly aligned joints 1 and 3 have
-# effective inertias of only 0.006-0.04 kg m^2), and beta would have to stay below ~0.25.
+# Choice: a 5 kHz digital controller. Eq. (33) sampled literally on the control ticks
+# (controller.update: literal) learns from the error at the same tick as the feedforward it
+# corrects, one tick after that feedforward acted, so its fastest (Nyquist) mode grows by
+# about 1 + beta*dt / (2*lambda_min(M)) per cycle; lambda_min(M) = 0.0064 kg m^2 (joint 7,
+# the flange, whose axis passes through the TCP): ~5 % per cycle at 5 kHz with beta = 3
+# (the run diverges after 253 s). The default update (causal) damps that mode instead. At
+# 1 kHz the sampled PD itself is unstable with these gains (the flange and the nearly
+# aligned joints 1 and 3 have effective inertias of only 0.006-0.04 kg m^2).
 sim: {duration: 20.0, control_rate: 5000, substeps: 1}

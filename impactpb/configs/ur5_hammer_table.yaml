@@ -53,9 +53,11 @@ initial:
   # 24 N·m spikes at every blow). The tool starts 0.058 m above the table; ddq = 0: q'(0) = q_r'(0).
   dq: [0.1, -0.1, -0.1, -0.05, 0.05, 0.02]
   ddq: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
-# Choice: a 4 kHz digital controller. Eq. (33) sampled on the control ticks learns from the
-# error at the same tick as the feedforward it corrects, one tick after that feedforward
-# acted, so its fastest (Nyquist) mode grows by about 1 + beta*dt / (2*lambda_min(M)) per
-# cycle; lambda_min(M) = 0.017 kg m^2 (wrist 3). At 1 kHz a beta large enough to learn the
-# shoulder makes that mode grow ~20 % per cycle; at 4 kHz with beta = 6 it is ~4.5 %.
+# Choice: a 4 kHz digital controller. Eq. (33) sampled literally on the control ticks
+# (controller.update: literal) learns from the error at the same tick as the feedforward it
+# corrects, one tick after that feedforward acted, so its fastest (Nyquist) mode grows by
+# about 1 + beta*dt / (2*lambda_min(M)) per cycle; lambda_min(M) = 0.017 kg m^2 (wrist 3).
+# At 1 kHz a beta large enough to learn the shoulder makes that mode grow ~20 % per cycle;
+# at 4 kHz with beta = 6 it is ~4.5 % (the literal run diverges after 268 s). The default
+# update (causal) damps that mode instead: 1 - beta*dt / (2*lambda_min(M)) per cycle.
 sim: {duration: 20.0, control_rate: 4000, substeps: 1}

@@ -32,17 +32,17 @@ point of its cycle. Stored and read values therefore refer to phases within
 
 Commit rule
 -----------
-When cycle ``j`` of length ``T_j`` ends, exactly the grid points ``k·dt ≤ T_j`` are
-overwritten, and only from the samples recorded during that cycle at phases
-``s ≤ T_j`` (a call made after the impact instant, before ``end_cycle``, is
-dropped). A grid point with a sample of its own takes it; a grid point in
-``[0, T_j]`` that the cycle covered but did not sample (at most the first and last
-one, when the first tick fell nearer index 1 or the cycle ended just past a grid
-point) takes ``u_j`` at its own grid point plus the nearest sample's learning
-increment ``−β(Δq̇ + αΔq)``, since the cycle did cover that phase.
-Hence, after any sequence of cycles, grid point ``k`` holds the ``w`` of the latest
-cycle ``m`` with ``T_m ≥ k·dt``, which is the rule of eq. (33) evaluated on the
-grid; a cycle in which nothing was recorded leaves the memory unchanged.
+When cycle ``j`` of length ``T_j`` ends, its record (only the samples at phases
+``s ≤ T_j``: a call made after the impact instant, before ``end_cycle``, is dropped)
+updates the memory by the :class:`~impactpb.control.learning_update.LearningRule`.
+``update="literal"`` is the rule above on the grid: the grid points ``k·dt ≤ T_j`` are
+overwritten, so grid point ``k`` holds the ``w`` of the latest cycle ``m`` with
+``T_m ≥ k·dt`` (:func:`~impactpb.control.learning_update.commit_literal`). On long runs it
+diverges; the default ``update="causal"`` pairs ``u(k)`` with the error of tick ``k + 1``
+and keeps the memory on the phases the next cycle's ticks read (:attr:`phase_offset`), and
+an optional zero-phase Q-filter and leakage act on the committed stretch: see
+:mod:`impactpb.control.learning_update`. A cycle in which nothing was recorded leaves the
+memory unchanged.
 
 A phase beyond ``horizon`` (or whose index falls outside the grid, e.g. a phase
 below ``−dt/2``) gets feedforward 0 and records nothing.
@@ -64,6 +64,16 @@ from impactpb.control.arguments import (
     check_joint_count,
     validate_scalar,
 )
+from impactpb.control.learning_update import (
+    COMMIT_TOL,
+    DEFAULT_FILTER,
+    DEFAULT_FILTER_CUTOFF,
+    DEFAULT_LEAKAGE,
+    DEFAULT_UPDATE,
+    LearningRule,
+    commit_cycle,
+    learning_rule,
+)
 from impactpb.errors import ConfigError
 
 __all__ = ["COMMIT_TOL", "MAX_GRID_POINTS", "CycleMemory"]
@@ -71,14 +81,12 @@ __all__ = ["COMMIT_TOL", "MAX_GRID_POINTS", "CycleMemory"]
 #: Largest phase grid accepted (points per robot), to catch a dt/horizon mix-up early.
 MAX_GRID_POINTS = 10_000_000
 
-#: Slack on ``s ≤ T_j`` when committing a finished cycle [s] (round-off of phase times).
-COMMIT_TOL = 1e-12
-
 
 class CycleMemory:
     """Per-robot learning memory of eq. (33) on a phase grid of spacing ``dt``.
 
-    See the module docstring for the grid, the index rule and the commit rule.
+    See the module docstring for the grid, the index rule and the commit rule, and
+    :mod:`impactpb.control.learning_update` for the update applied at each commit.
 
     Attributes:
         n: Number of joints.
@@ -86,6 +94,8 @@ class CycleMemory:
         horizon: Last phase that is stored [s] (typically ``Td + Ts``).
         size: Number of grid points ``K``.
         batch_size: Number of robots ``B``.
+        rule: The :class:`~impactpb.control.learning_update.LearningRule` (update,
+            Q-filter, leakage).
     """
 
     def __init__(
@@ -95,6 +105,10 @@ class CycleMemory:
         horizon: float,
         batch_size: int = 1,
         *,
+        update: str = DEFAULT_UPDATE,
+        filter: str = DEFAULT_FILTER,
+        filter_cutoff: float = DEFAULT_FILTER_CUTOFF,
+        leakage: float = DEFAULT_LEAKAGE,
         prefix: str = "controller.",
     ) -> None:
         """Create an empty (zero) memory.
@@ -104,6 +118,12 @@ class CycleMemory:
             dt: Grid spacing [s], > 0.
             horizon: Stored phase range ``[0, horizon]`` [s], >= ``dt``.
             batch_size: Number of robots ``B``.
+            update: ``"causal"`` (default) or ``"literal"`` (eq. (33) sampled at the
+                same tick), see :mod:`impactpb.control.learning_update`.
+            filter: Q-filter of the committed stretch: ``"none"`` (default) or
+                ``"gaussian"``.
+            filter_cutoff: −3 dB frequency of the Gaussian Q-filter [Hz], > 0.
+            leakage: ``γ`` in ``[0, 1)``: ``u ← (1 − γ)u + increment`` at each commit.
             prefix: Field prefix of error messages.
 
         Raises:
@@ -126,6 +146,8 @@ class CycleMemory:
                 f"more than {MAX_GRID_POINTS}",
             )
         self.size = int(size)
+        self.rule: LearningRule = learning_rule(update, filter, filter_cutoff, leakage,
+                                                self.dt, prefix)
         grid = np.arange(self.size, dtype=np.float64) * self.dt
         grid.setflags(write=False)
         self._grid = grid
@@ -143,6 +165,8 @@ class CycleMemory:
         self._recorded = np.zeros((b, self.size), dtype=bool)
         self._anchor = np.full(b, np.nan)
         self._last = np.full(b, -1, dtype=np.intp)
+        self._offset = np.zeros(b)  # phase of grid point 0 as the next cycle reads it [s]
+        self._held = np.full(b, np.nan)  # fractional grid index of the tick held across
         self._rows = np.arange(b)
         self._history: list[list[float]] = [[] for _ in range(b)]
         # row views of a single robot's arrays (the lean path of RepetitiveController)
@@ -170,11 +194,24 @@ class CycleMemory:
         """The feedforward memory ``(B, K, n)`` [N·m] (read-only view).
 
         Row ``b``, index ``k`` is the feedforward the next cycle of robot ``b`` uses at
-        phase ``k·dt``: the ``w`` of the latest finished cycle that reached it.
+        its tick of phase ``phase_offset[b] + k·dt`` (``phase_offset`` is 0 with
+        ``update="literal"``, where it is the ``w`` of the latest finished cycle that
+        reached phase ``k·dt``).
         """
         view = self._memory.view()
         view.setflags(write=False)
         return view
+
+    @property
+    def phase_offset(self) -> FloatArray:
+        """Phase [s] at which the next cycle of each robot reads grid point 0, ``(B,)``.
+
+        In ``[−dt/2, dt/2]``: the anchor its first tick will have (``update="causal"``);
+        always 0 with ``update="literal"``. Read-only copy.
+        """
+        out = self._offset.copy()
+        out.setflags(write=False)
+        return out
 
     @property
     def cycle_history(self) -> tuple[FloatArray, ...]:
@@ -299,10 +336,11 @@ class CycleMemory:
     def end_cycle(self, robots: ArrayLike, cycle_time: ArrayLike) -> None:
         """Commit the cycle that just ended for the given robots.
 
-        Overwrites each robot's memory on the grid points ``k·dt ≤ T_j`` with the
-        ``w_j`` recorded during the cycle at phases ``s ≤ T_j`` (eq. (33); see the
-        module docstring for grid points without a sample of their own), clears the
-        recording and the anchor, and appends ``T_j`` to the history.
+        Updates each robot's memory from the increments recorded during the cycle at
+        phases ``s ≤ T_j`` by the :attr:`rule` (:mod:`impactpb.control.learning_update`;
+        ``update="literal"``: eq. (33) on the grid points ``k·dt ≤ T_j``, see the module
+        docstring), clears the recording and the anchor, and appends ``T_j`` to the
+        history.
 
         Args:
             robots: Int indices of the robots whose cycle ended.
@@ -322,25 +360,23 @@ class CycleMemory:
         self._last[r] = -1
 
     def _commit(self, b: int, length: float) -> None:
-        """Overwrite robot ``b``'s memory on the grid points of ``[0, length]``."""
+        """Update robot ``b``'s memory with the cycle of length ``length`` that just ended.
+
+        Everything is written in place: the simulator's native ticks hold the buffers.
+        """
         samples = np.flatnonzero(
             self._recorded[b] & (self._record_phase[b] <= length + COMMIT_TOL)
         )
-        if samples.size == 0:
-            return
-        # grid points k·dt <= T_j (the index rule keeps |k·dt - s| <= dt/2)
-        last = min(self.size - 1, math.floor((length + COMMIT_TOL) / self.dt))
-        targets = np.arange(last + 1)
-        # value of each target: its own sample, else the nearest sample (ties: lower)
-        pos = np.searchsorted(samples, targets)
-        lo = samples[np.clip(pos - 1, 0, samples.size - 1)]
-        hi = samples[np.clip(pos, 0, samples.size - 1)]
-        source = np.where(np.abs(hi - targets) < np.abs(targets - lo), hi, lo)
-        # w_j(k) = u_j(k) + increment, and u_j(k) is the memory at k during the cycle
-        self._memory[b, targets] += self._record[b, source]
+        if samples.size:
+            self._held[b], self._offset[b] = commit_cycle(
+                self.rule, self._memory[b], self._record[b], samples, length, self.dt,
+                float(self._held[b]), float(self._anchor[b]), float(self._offset[b]),
+            )
 
     def feedforward(self, s: ArrayLike, robot: int | None = None) -> FloatArray:
-        """Feedforward the next cycle would use at phases ``s`` (plain nearest index).
+        """Feedforward the next cycle would use at phases ``s`` (nearest grid point).
+
+        The grid point of phase ``s`` is ``round((s − phase_offset)/dt)``.
 
         Args:
             s: Phases [s], any shape ``S``.
@@ -349,14 +385,15 @@ class CycleMemory:
         Returns:
             ``(B, *S, n)`` (``robot=None``) or ``(*S, n)`` [N·m]; 0 beyond the horizon.
         """
-        k, valid = self.phase_index(s)
-        if robot is None:
-            u = self._memory[:, k]
-            u[:, ~valid] = 0.0
-            return u
-        if not 0 <= robot < self.batch_size:
+        if robot is not None and not 0 <= robot < self.batch_size:
             raise ConfigError("feedforward.robot", f"expected an index in [0, "
                                                    f"{self.batch_size}), got {robot}")
-        u = self._memory[robot, k]
-        u[~valid] = 0.0
-        return u
+        s_a = np.asarray(s, dtype=np.float64)
+        out = []
+        for b in range(self.batch_size) if robot is None else [robot]:
+            k, valid = self.phase_index(s_a - self._offset[b])
+            valid &= s_a <= self.horizon
+            u = self._memory[b, k]
+            u[~valid] = 0.0
+            out.append(u)
+        return out[0] if robot is not None else np.stack(out)

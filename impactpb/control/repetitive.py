@@ -15,6 +15,11 @@ each get their own, see ``docs/gains.md``) or a symmetric positive-semidefinite 
 The PD part is
 :class:`~impactpb.control.pd.PassivityPD`; the learning memory, its phase grid, index
 rule and commit rule are :class:`~impactpb.control.cycle_memory.CycleMemory`.
+
+Sampled on the control ticks with a zero-order hold, the literal law (33) diverges on long
+runs; the default ``update="causal"`` learns ``u(k)`` from the error of tick ``k + 1``, and
+an optional zero-phase Q-filter (``filter="gaussian"``, ``filter_cutoff`` [Hz]) and a
+leakage ``γ`` act on each committed cycle: :mod:`impactpb.control.learning_update`.
 """
 
 from __future__ import annotations
@@ -34,6 +39,12 @@ from impactpb.control.arguments import (
 from impactpb.control.base import BaseController, StateArrays
 from impactpb.control.cycle_memory import CycleMemory
 from impactpb.control.gains import Gain, validate_gain
+from impactpb.control.learning_update import (
+    DEFAULT_FILTER,
+    DEFAULT_FILTER_CUTOFF,
+    DEFAULT_LEAKAGE,
+    DEFAULT_UPDATE,
+)
 from impactpb.control.pd import PassivityPD
 
 __all__ = ["RepetitiveController"]
@@ -57,6 +68,17 @@ def _learning_gain(value: ArrayLike, n: int, prefix: str) -> tuple[float | Float
     return given, gain
 
 
+def _negated(beta: float | FloatArray, gain: Gain) -> float | FloatArray | None:
+    """−β as applied to ``Δq̇ + αΔq`` (the learning increment of eq. (33)).
+
+    A float (the paper's scalar), an ``(n,)`` row (diagonal β: elementwise) or None (a
+    full matrix: a matrix product).
+    """
+    if isinstance(beta, float):
+        return -beta
+    return None if gain.diagonal is None else -gain.diagonal
+
+
 class RepetitiveController(BaseController):
     """Repetitive controller of eqs. (32)-(33): PD feedback plus learned feedforward.
 
@@ -73,6 +95,10 @@ class RepetitiveController(BaseController):
         learning_gain: ``β`` as a validated :class:`Gain` (the ``(n, n)`` matrix).
         dt: Phase-grid spacing [s] (the control period).
         horizon: Stored phase range [s] (typically ``Td + Ts``).
+        update: Sampled form of the update (33), ``"causal"`` or ``"literal"``.
+        filter: Robustness filter, ``"none"`` or ``"gaussian"``.
+        filter_cutoff: −3 dB frequency of the Gaussian Q-filter [Hz].
+        leakage: Leakage factor ``γ`` of each commit.
         cycle_memory: The :class:`CycleMemory`.
     """
 
@@ -88,6 +114,10 @@ class RepetitiveController(BaseController):
         *,
         prefix: str = "controller.",
         torque_limit: ArrayLike | None = None,
+        update: str = DEFAULT_UPDATE,
+        filter: str = DEFAULT_FILTER,
+        filter_cutoff: float = DEFAULT_FILTER_CUTOFF,
+        leakage: float = DEFAULT_LEAKAGE,
     ) -> None:
         """Create the controller with an empty memory for one robot.
 
@@ -103,6 +133,13 @@ class RepetitiveController(BaseController):
             prefix: Field prefix of error messages.
             torque_limit: Saturation ``τ_max`` [N·m] of the commanded torque, one value
                 or ``n`` (None: none, the paper).
+            update: ``"causal"`` (default: the feedforward of tick ``k`` learns from the
+                error of tick ``k + 1``, the memory follows the tick lattice) or
+                ``"literal"`` (eq. (33) sampled at the same tick; diverges on long runs).
+            filter: ``"none"`` (default) or ``"gaussian"`` (zero-phase Q-filter of the
+                committed cycle at ``filter_cutoff``).
+            filter_cutoff: −3 dB frequency of the Q-filter [Hz], > 0.
+            leakage: ``γ`` in ``[0, 1)`` of ``u ← (1 − γ)u + increment`` (default 0).
 
         Raises:
             ConfigError: If a gain or parameter is invalid.
@@ -114,16 +151,15 @@ class RepetitiveController(BaseController):
         self.alpha = validate_scalar(alpha, "alpha", prefix)
         self.torque_limit = validate_torque_limit(torque_limit, self.n, prefix)
         self.beta, self.learning_gain = _learning_gain(beta, self.n, prefix)
-        # −β applied to (Δq̇ + αΔq): a float (the paper's scalar, multiplied as before), an
-        # (n,) row (diagonal β: elementwise) or None (full matrix: a matrix product)
-        self._neg_beta: float | FloatArray | None = None
-        if isinstance(self.beta, float):
-            self._neg_beta = -self.beta
-        elif self.learning_gain.diagonal is not None:
-            self._neg_beta = -self.learning_gain.diagonal
-        self.cycle_memory = CycleMemory(self.n, dt, horizon, 1, prefix=prefix)
-        self.dt = self.cycle_memory.dt
-        self.horizon = self.cycle_memory.horizon
+        self._neg_beta = _negated(self.beta, self.learning_gain)
+        self.cycle_memory = CycleMemory(
+            self.n, dt, horizon, 1, update=update, filter=filter,
+            filter_cutoff=filter_cutoff, leakage=leakage, prefix=prefix,
+        )
+        mem = self.cycle_memory
+        self.dt, self.horizon = mem.dt, mem.horizon
+        self.update, self.filter = mem.rule.update, mem.rule.filter
+        self.filter_cutoff, self.leakage = mem.rule.filter_cutoff, mem.rule.leakage
 
     def _reset(self, batch_size: int) -> None:
         """Zero the memory and the history; size them for ``batch_size`` robots."""
@@ -232,7 +268,9 @@ class RepetitiveController(BaseController):
 
     def __repr__(self) -> str:
         beta = self.beta if isinstance(self.beta, float) else self.beta.tolist()
+        flt = "none" if self.filter == "none" else f"{self.filter} {self.filter_cutoff:g} Hz"
         return (
             f"RepetitiveController(n={self.n}, alpha={self.alpha:g}, beta={beta}, "
-            f"dt={self.dt:g}, horizon={self.horizon:g})"
+            f"dt={self.dt:g}, horizon={self.horizon:g}, update={self.update}, "
+            f"filter={flt}, leakage={self.leakage:g})"
         )
