@@ -51,8 +51,9 @@ def _inertia(diag: list[float], off: float = 0.0,
 
 
 def _increments(beta: object) -> np.ndarray:
+    # the literal update: grid point 0 learns from its own (single) tick
     ctrl = RepetitiveController([2.0, 3.0], [4.0, 5.0], alpha=5.0, beta=beta, dt=0.01,
-                                horizon=1.0)
+                                horizon=1.0, update="literal")
     ctrl.reset(1)
     dq, dv = np.array([[0.1, -0.2]]), np.array([[0.3, 0.4]])
     ctrl.torque(np.array([0.0]), dq, dv, np.zeros((1, 2)), np.zeros((1, 2)))

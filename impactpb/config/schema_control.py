@@ -6,7 +6,7 @@ against the robot (``n``) is checked at build time, when the robot is loaded.
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, ClassVar, Literal, Self
 
 from pydantic import Discriminator, Field, Tag, ValidationInfo, field_validator, model_validator
 
@@ -186,10 +186,17 @@ def _check_all_or_auto(model: Any, names: tuple[str, ...]) -> None:
                          f"arm, docs/gains.md); missing: {', '.join(missing)}")
 
 
-class PDControllerConfig(StrictModel):
-    """The passivity-based PD feedback of eq. (20): τ = −Kv Δq̇ − Kp Δq."""
+class _FeedbackConfig(StrictModel):
+    """What the PD (20) and the repetitive controller (32) share: Kv, Kp, the torque limit.
 
-    type: Literal["pd"] = Field(description="Controller type.")
+    Each subclass declares its own ``type`` (the union's discriminator; declared here too,
+    so that it stays the first key of a resolved config) and the gains that must be given
+    together or not at all (:attr:`GAIN_NAMES`).
+    """
+
+    GAIN_NAMES: ClassVar[tuple[str, ...]] = ("kv", "kp")
+
+    type: str = Field(description="Controller type.")
     gains: Literal["auto"] | None = Field(default=None, exclude=True, description=GAINS_AUTO_DOC)
     kv: Gain | None = Field(default=None, description="Velocity gain Kv: n diagonal values "
                             "or an n x n matrix [N·m·s/rad]; null: derived (gains: auto).")
@@ -210,8 +217,8 @@ class PDControllerConfig(StrictModel):
         return v
 
     @model_validator(mode="after")
-    def _all_or_auto(self) -> PDControllerConfig:
-        _check_all_or_auto(self, ("kv", "kp"))
+    def _all_or_auto(self) -> Self:
+        _check_all_or_auto(self, self.GAIN_NAMES)
         return self
 
     @property
@@ -220,21 +227,18 @@ class PDControllerConfig(StrictModel):
         return self.kv is None
 
 
-class RepetitiveControllerConfig(StrictModel):
+class PDControllerConfig(_FeedbackConfig):
+    """The passivity-based PD feedback of eq. (20): τ = −Kv Δq̇ − Kp Δq."""
+
+    type: Literal["pd"] = Field(description="Controller type.")
+
+
+class RepetitiveControllerConfig(_FeedbackConfig):
     """The repetitive controller of eqs. (32)-(33): PD plus a learned feedforward u_i(s)."""
 
+    GAIN_NAMES: ClassVar[tuple[str, ...]] = ("kv", "kp", "alpha", "beta")
+
     type: Literal["repetitive"] = Field(description="Controller type.")
-    gains: Literal["auto"] | None = Field(default=None, exclude=True, description=GAINS_AUTO_DOC)
-    kv: Gain | None = Field(default=None, description="Velocity gain Kv: n diagonal values "
-                            "or an n x n matrix [N·m·s/rad]; null: derived (gains: auto).")
-    kp: Gain | None = Field(default=None, description="Position gain Kp: n diagonal values "
-                            "or an n x n matrix [N·m/rad]; null: derived (gains: auto).")
-    torque_limit: Literal["urdf", "none"] | float | list[float] = Field(
-        default="none",
-        description="Saturation of the commanded torque |τ_j| ≤ τ_max,j inside the "
-        "controller: 'none' (the paper), 'urdf' (the URDF's effort limits) or one value / "
-        "n values [N·m].",
-    )
     alpha: float | None = Field(default=None, ge=0, description="Weight α of Δq in the "
                                 "learning update (33) [1/s]; null: derived (gains: auto).")
     beta: LearningGain | None = Field(
@@ -267,22 +271,12 @@ class RepetitiveControllerConfig(StrictModel):
         "(0: none; bounds every mode but leaves a steady error).",
     )
 
-    @field_validator("kv", "kp", "beta")
+    @field_validator("beta")
     @classmethod
-    def _gains(cls, v: Any, info: ValidationInfo) -> Any:
+    def _beta(cls, v: Any, info: ValidationInfo) -> Any:
         if v is not None:
             _check_gain(v, info)
         return v
-
-    @model_validator(mode="after")
-    def _all_or_auto(self) -> RepetitiveControllerConfig:
-        _check_all_or_auto(self, ("kv", "kp", "alpha", "beta"))
-        return self
-
-    @property
-    def auto(self) -> bool:
-        """Whether the gains are derived from the arm (docs/gains.md)."""
-        return self.kv is None
 
 
 class NoControllerConfig(StrictModel):
