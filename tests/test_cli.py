@@ -175,6 +175,39 @@ def test_check_prints_the_reference_conditions() -> None:
     assert out.strip().endswith("ok: the config is valid")
 
 
+def test_check_prints_the_papers_conditions_and_35_violated() -> None:
+    """The paper's own gains violate (35) on joint 2: α Kp₂ − β α² = 5·4 − 1·25 = −5 < 0."""
+    code, out, err = run_cli(["check", "paper_2link"])
+    assert code == 0, err
+    lines = out.splitlines()
+    j1 = next(line for line in lines if line.strip().startswith("(35) joint1:"))
+    j2 = next(line for line in lines if line.strip().startswith("(35) joint2:"))
+    # joint 1: Kv − β = 5 − 1 = 4 (margin 5/1), α Kp − β α² = 125 − 25 = 100 (margin 25/5)
+    assert "Kv + d - beta = 4 (margin 5)" in j1 and "= 100 (margin 5)" in j1
+    assert j1.endswith(": holds")
+    # joint 2: Kv − β = 2 − 1 = 1 (margin 2), α Kp − β α² = −5 (margin Kp/(αβ) = 0.8)
+    assert "Kv + d - beta = 1 (margin 2)" in j2 and "= -5 (margin 0.8)" in j2
+    assert j2.endswith(": VIOLATED")
+    v21 = next(line for line in lines if line.strip().startswith("(21)"))
+    assert v21.endswith(": holds") and "alpha = 5 1/s" in v21
+    assert "(13) c_wmax = 1.973: holds; (14) c_v = 5.091 1/s: holds" in out
+    controller = next(line for line in lines if line.startswith("controller:"))
+    assert ", update causal, filter none" in controller and "leakage" not in controller
+    assert out.strip().endswith("ok: the config is valid")
+
+
+def test_check_describes_the_learning_update_before_and_after_its_options() -> None:
+    from impactpb.cli.check import _describe_controller
+
+    base = {"type": "repetitive", "kv": [5.0, 2.0], "kp": [25.0, 4.0], "alpha": 5.0,
+            "beta": 1.0}
+    assert _describe_controller(base).endswith("update causal, filter none")
+    text = _describe_controller({**base, "update": "literal", "filter": "gaussian",
+                                 "filter_cutoff": 20.0, "leakage": 0.01})
+    assert text.endswith("update literal, filter gaussian (20 Hz), leakage 0.01")
+    assert "update" not in _describe_controller({"type": "pd", "kv": [5.0], "kp": [25.0]})
+
+
 def test_check_passive_config() -> None:
     code, out, err = run_cli(["check", str(PASSIVE)])
     assert code == 0, err

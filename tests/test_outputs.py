@@ -182,3 +182,102 @@ def test_load_run_round_trip(real_run: tuple[Path, Any, Any, dict[str, Any]]) ->
     for key in ("t", "q", "v", "tau", "q_d", "v_d", "sdf", "impact_t", "cycle_times"):
         np.testing.assert_array_equal(np.asarray(getattr(record.trajectory, key)),
                                       np.asarray(getattr(traj, key)), err_msg=key)
+
+
+# ================================================================ stability: cycles, conditions
+
+
+@pytest.fixture(scope="module")
+def paper_metrics(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict[str, Any], Any, Any]:
+    from impactpb import shipped
+
+    exp = load_experiment(shipped.config_path("paper_2link"), overrides=["sim.duration=5.5"])
+    built = exp.build()
+    traj = built.run()
+    out = tmp_path_factory.mktemp("paper")
+    metrics = outputs.write_run(out, exp, traj, built.robot, built=built)
+    assert json.loads((out / "metrics.json").read_text()) == metrics
+    return metrics, built, traj
+
+
+def test_metrics_cycles_are_the_analysis_table(paper_metrics) -> None:  # type: ignore[no-untyped-def]
+    from impactpb import analysis
+
+    metrics, built, traj = paper_metrics
+    c = built.controller
+    table = analysis.cycle_table(built.robot, traj, built.reference, c.kp.matrix, c.kv.matrix,
+                                 c.alpha, c.learning_gain.matrix)
+    cycles = metrics["cycles"]
+    assert len(cycles) == metrics["impacts"] == len(table.rows) == 5
+    for got, row in zip(cycles, table.rows, strict=True):
+        assert set(got) == {"index", "t_start", "t_end", "cycle_time", "max_abs_dq",
+                            "max_abs_dv", "max_abs_dv_late", "v_post", "v2_post",
+                            "feedforward_peak", "feedforward_peak_phase",
+                            "feedforward_peak_time", "desired_peak"}
+        assert got["cycle_time"] == pytest.approx(row.cycle_time, rel=1e-12)
+        assert got["v_post"] == pytest.approx(row.v_post, rel=1e-12)
+        assert got["max_abs_dv_late"] <= got["max_abs_dv"]
+    np.testing.assert_allclose([x["cycle_time"] for x in cycles], metrics["cycle_times"])
+    assert cycles[-1]["v2_post"] is None and cycles[0]["v2_post"] > cycles[0]["v_post"]
+    summary = metrics["cycle_summary"]
+    assert summary["c12"] is None and summary["c12_applies"] is False  # repetitive: no (31)
+    assert summary["v_compared"] == 5 and summary["v2_compared"] == 4
+    assert len(summary["ratios"]) == 4 and summary["window"] == analysis.DV_WINDOW
+
+
+def test_metrics_conditions_block(paper_metrics) -> None:  # type: ignore[no-untyped-def]
+    metrics, built, _ = paper_metrics
+    cond = metrics["conditions"]
+    assert cond["13"] == {"c_wmax": pytest.approx(built.design.c_wmax), "holds": True}
+    assert cond["14"]["holds"] and cond["14"]["c_v"] == pytest.approx(built.design.c_v)
+    assert cond["19"] == {"cycles_outside": 0, "holds": True}
+    # (21): Kp + αKv − α²R(q) ≻ 0 along the reference, against an independent minimum
+    from impactpb.config.gains_from_arm import inertia_along_reference
+
+    mats = inertia_along_reference(built.robot, built.reference).matrices
+    k = np.diag([25.0, 4.0]) + 5.0 * np.diag([5.0, 2.0])
+    lam = min(np.linalg.eigvalsh(k - 25.0 * r).min() for r in mats)
+    assert cond["21"]["min_eigenvalue"] == pytest.approx(lam) and cond["21"]["holds"]
+    j1, j2 = cond["35"]["per_joint"]
+    assert (j1["kv_plus_d_minus_beta"], j1["alpha_kp_minus_beta_alpha2"]) == (4.0, 100.0)
+    assert (j2["kv_plus_d_minus_beta"], j2["alpha_kp_minus_beta_alpha2"]) == (1.0, -5.0)
+    assert j2["margin_p"] == pytest.approx(0.8) and not j2["holds"] and j1["holds"]
+    assert cond["35"]["holds"] is False
+
+
+def test_pd_metrics_estimate_c12_and_have_no_35(tmp_path: Path) -> None:
+    from impactpb import shipped
+
+    exp = load_experiment(shipped.config_path("paper_2link_pd"), overrides=["sim.duration=4.5"])
+    built = exp.build()
+    metrics = outputs.compute_metrics(built.run(), built.robot, 1.0, 0.3, built=built)
+    summary = metrics["cycle_summary"]
+    assert summary["c12_applies"] and 0.0 < summary["c12"] < 1.0 and summary["c13"] > 0.0
+    v = [summary["v_initial"]] + [c["v_post"] for c in metrics["cycles"]]
+    assert all(b <= summary["c12"] * a + summary["c13"] + 1e-12 for a, b in zip(v, v[1:]))
+    assert metrics["conditions"]["35"] is None and metrics["conditions"]["21"]["holds"]
+    assert all(c["v2_post"] is None for c in metrics["cycles"])
+
+
+def test_metrics_without_the_built_experiment_have_no_stability_block() -> None:
+    m = outputs.compute_metrics(synthetic(), QuadraticRobot(), 1.0, 0.3)  # type: ignore[arg-type]
+    assert "cycles" not in m and "conditions" not in m and "cycle_summary" not in m
+
+
+def test_metrics_survive_a_numerical_failure_of_the_margins(paper_metrics, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    """A run's files are written even when the gains' margins cannot be computed."""
+    import impactpb.config.controller_gains as cg
+
+    _, built, traj = paper_metrics
+
+    def broken(*args, **kwargs):  # type: ignore[no-untyped-def]
+        raise np.linalg.LinAlgError("Array must not contain infs or NaNs")
+
+    monkeypatch.setattr(cg, "controller_gains", broken)
+    m = outputs.compute_metrics(traj, built.robot, 1.0, 0.3, built=built)
+    assert m["conditions"]["21"] is None and m["conditions"]["35"] is None
+    assert m["conditions"]["13"]["holds"] and m["cycles"] is None
+    from impactpb.outputs.stability import stability_gains
+
+    with pytest.raises(np.linalg.LinAlgError):
+        stability_gains(built)  # impactpb check: strict

@@ -49,26 +49,66 @@ def test_reference_conditions_are_reported(table) -> None:  # type: ignore[no-un
     assert "c_wmax" in text and text.count("\n| ") == 4
 
 
-def test_v2_decreases_and_settles_on_the_paper_run() -> None:
-    """V2 (34) shrinks from cycle to cycle and converges to a constant (Section IV-B)."""
-    import numpy as np
+#: The stability columns of the Section V table as the README prints them (1 kHz):
+#: V rises, V2 rises, c12 and c13 of (31) (PD only), max |Δq̇| for t ≥ 15 s (whole cycles,
+#: after the window past the impact).
+README_STABILITY = {
+    ("repetitive", "vertical"): ("3 of 20", "0 of 19", None, None, "0.396", "0.081"),
+    ("repetitive", "horizontal"): ("7 of 19", "1 of 18", None, None, "0.471", "0.112"),
+    ("pd", "vertical"): ("9 of 19", None, "0.00334", "2.92", "5.814", "0.520"),
+    ("pd", "horizontal"): ("2 of 19", None, "0.0158", "0.0984", "1.498", "0.109"),
+}
 
-    from impactpb import analysis
-    from impactpb.config import load_experiment
 
-    built = load_experiment(reproduction.PAPER_CONFIG).build()
-    traj = built.run()
-    v2 = analysis.lyapunov_v2(built.robot, traj, built.reference, [25, 4], [5, 2], 5.0, 1.0)
-    v = analysis.lyapunov_v_trajectory(built.robot, traj, [25, 4], [5, 2], 5.0)
-    assert np.all(v2 >= v - 1e-12)  # the learning term is a non-negative integral
-    starts = [int(np.searchsorted(traj.t, t, side="right")) for t in traj.impact_t[:-1]]
-    at_cycles = v2[starts]
-    assert at_cycles[-1] < 0.05 * v2[0]
-    # lower than 4 cycles earlier, at every cycle; single cycles may bump up slightly
-    # (measured: at most +0.027 J on 0.26 J, a period-2 wobble late in the run), which the
-    # paper's analysis allows: its inequality (38) is assumed, not proven
-    assert np.all(at_cycles[4:] < at_cycles[:-4])
-    assert at_cycles[-1] > 0.5 * at_cycles[-5]  # settles on a constant, as the paper says
+def _agrees(value: float, printed: str) -> bool:
+    decimals = len(printed.partition(".")[2])
+    return abs(value - float(printed)) <= 0.5 * 10.0 ** -decimals * (1 + 1e-9)
+
+
+@pytest.mark.parametrize("variant", list(README_STABILITY))
+def test_stability_columns_of_the_table(table, variant) -> None:  # type: ignore[no-untyped-def]
+    """V and V2 rises, c12 of (31) only for the PD, Δq̇ after 15 s: the README's numbers."""
+    row = _row(table, *variant)
+    v, v2, c12, c13, dv, dv_late = README_STABILITY[variant]
+    assert f"{row.v_rises} of {row.v_compared}" == v
+    assert (None if row.v2_rises is None else f"{row.v2_rises} of {row.v2_compared}") == v2
+    if c12 is None:
+        assert row.c12 is None and row.c13 is None  # (31) is the PD's
+    else:
+        assert row.c12 is not None and row.c13 is not None
+        assert f"{row.c12:.3g}" == c12 and f"{row.c13:.3g}" == c13
+        assert all(r.v_rises >= 0 for r in table)
+    assert _agrees(row.max_dv_after_15s, dv) and _agrees(row.max_dv_late_after_15s, dv_late)
+    assert row.max_dv_late_after_15s < row.max_dv_after_15s  # the spike is after the impact
+    text = reproduction.format_table(table)
+    assert f"| {v} |" in text and f"| {dv} | {dv_late} |" in text
+
+
+def test_rate_study_stops_where_the_table_stops_changing(monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    """The continuous-time limit: doubling the rate until the errors change ≤ tol."""
+    def fake(configs, rate):  # type: ignore[no-untyped-def]
+        err = 0.005 + 1.0 / rate  # converges as 1/rate
+        return [reproduction.VariantResult("repetitive", "vertical (g = 9.81)", err, err, 20,
+                                           0, 0.0, 0.9, 2.0, 5.0, control_rate=rate)]
+
+    monkeypatch.setattr(reproduction, "paper_table", fake)
+    tables, limit = reproduction.rate_study([1000, 2000], tol=1e-4, max_rate=1e6)
+    # from 2000 Hz: 1/r − 1/(2r) = 1/(2r) is 2.5e-4, 1.25e-4, then 6.25e-5 ≤ 1e-4 at 16 kHz
+    assert sorted(tables) == [1000.0, 2000.0, 4000.0, 8000.0, 16000.0]
+    assert limit == 16000.0
+    tables, limit = reproduction.rate_study([1000], tol=1e-9, max_rate=4000)
+    assert limit is None and sorted(tables) == [1000.0, 2000.0, 4000.0]
+    text = reproduction.format_rate_study(*reproduction.rate_study([1000], tol=1e-3))
+    assert "2000 Hz (continuous limit)" in text and "| 1000 Hz |" in text
+
+
+def test_10khz_row_reaches_the_target() -> None:
+    """The README: at 10 kHz the vertical paper run: max |Δq| on [15, 20] s = 0.0048 ≤ 0.005 rad."""
+    row = reproduction.run_variant(reproduction.PAPER_CONFIG, "[0, -9.81, 0]", 10000.0)
+    assert row.control_rate == 10000.0
+    assert row.error_after_15s <= 0.005
+    assert f"{row.error_after_15s:.4f}" == "0.0048"
+    assert f"{row.error_after_8s:.4f}" == "0.0174"
 
 
 def test_finds_its_configs_from_any_directory(tmp_path) -> None:  # type: ignore[no-untyped-def]

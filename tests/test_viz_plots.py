@@ -229,6 +229,56 @@ def test_cycles_figure_scales_band_and_lyapunov(run: SimpleNamespace) -> None:
     assert len(only_times.axes) == 1
 
 
+def test_cycles_figure_shows_v_v2_and_velocity_errors(run: SimpleNamespace) -> None:
+    k = run.cycle_times.size
+    v = np.exp(-np.arange(k, dtype=float))
+    v2 = 10.0 - np.arange(k, dtype=float)
+    v2[-1] = np.nan  # the last cycle's V2 needs the next cycle
+    dv, late = np.full(k, 2.0), np.full(k, 0.1)
+    fig = plots.plot_cycles(run.cycle_times, None, 1.0, 0.3, v, v2=v2, max_dv=dv,
+                            max_dv_late=late)
+    ax_t, ax_dv, ax_v = fig.axes
+    assert "\\dot q" in ax_dv.get_ylabel() and ax_dv.get_yscale() == "log"
+    whole, after = ax_dv.get_lines()
+    np.testing.assert_allclose(whole.get_ydata(), dv)
+    np.testing.assert_allclose(after.get_ydata(), late)
+    lines = {line.get_label(): line for line in ax_v.get_lines()}
+    np.testing.assert_allclose(lines["$V(t_{si}^+)$ (21)"].get_ydata(), v)
+    v2_line = lines["$V_2(t_{si}^+)$ (34)"]
+    np.testing.assert_allclose(v2_line.get_ydata(), v2[:-1])  # NaN left out
+    np.testing.assert_allclose(v2_line.get_xdata(), np.arange(1, k))
+    with pytest.raises(InputError, match="v2: expected one value per cycle"):
+        plots.plot_cycles(run.cycle_times, v2=np.ones(k + 1))
+
+
+def test_tracking_errors_mark_the_feedforward_peaks(run: SimpleNamespace) -> None:
+    times, values = run.impact_t[:-1] + 0.001, np.array([8.8, 15.7, 14.6])
+    fig = plots.plot_tracking_errors(run.t, run.q, run.v, run.q_d, run.v_d, run.impact_t,
+                                     feedforward_peaks=(times, values))
+    ax_q, ax_v = fig.axes
+    for ax in (ax_q, ax_v):
+        marks = [line.get_xdata()[0] for line in ax.get_lines()
+                 if line.get_linestyle() == ":"]
+        np.testing.assert_allclose(marks, times)
+    labels = [line.get_label() for line in ax_q.get_lines()]
+    assert any("max 15.7 N·m" in label and f"t = {times[1]:.3f} s" in label for label in labels)
+
+
+def test_write_figures_from_a_cycle_table(paper_robot: Any, run: SimpleNamespace,
+                                          tmp_path: Path) -> None:
+    k = run.impact_t.size
+    rows = [SimpleNamespace(v_post=0.1 / (i + 1), v2_post=None if i == k - 1 else 1.0 - 0.1 * i,
+                            max_abs_dv=1.0, max_abs_dv_late=0.1, feedforward_peak=5.0 + i,
+                            feedforward_peak_time=float(run.impact_t[i]) - 0.5)
+            for i in range(k)]
+    paths = plots.write_figures(run, paper_robot, WALL, tmp_path, td=1.0, ts=0.3,
+                                lyapunov=SimpleNamespace(rows=rows))
+    assert [p.name for p in paths] == ["joint_tracking.png", "tracking_errors.png",
+                                       "tip_path.png", "cycles.png"]
+    for p in paths:
+        _check_png(p)
+
+
 def test_cycles_rejects_mismatched_lengths(run: SimpleNamespace) -> None:
     with pytest.raises(InputError, match="one value per cycle"):
         plots.plot_cycles(run.cycle_times, np.ones(run.cycle_times.size + 1))

@@ -9,17 +9,35 @@ Quantities:
 * tracking errors Δq = q − q_d [rad], Δq̇ = q̇ − q̇_d [rad/s] (Section III);
 * cycle times T_i = t_si − t_s(i−1) [s] and the assumption (19)
   T_d − T_s < T_i < T_d + T_s;
-* V(t) of eq. (21) and its values just after each impact V(t_si⁺), whose ratio
-  V(t_si⁺) / V(t_s(i−1)⁺) is the per-cycle contraction c12 of eq. (31);
-* V2(t) of eq. (34) for the repetitive controller (see :func:`lyapunov_v2`).
+* V(t) of eq. (21) and its values just after each impact V(t_si⁺), with the per-cycle
+  ratios V(t_si⁺) / V(t_s(i−1)⁺) (c12 of eq. (31) only when c13 = 0; c12 is estimated
+  where (31) applies, the PD, by :func:`contraction_estimate`);
+* V2(t) of eq. (34) with both integrals for the repetitive controller
+  (:func:`lyapunov_v2`, :func:`feedforward_terms`);
+* the per-cycle table (:func:`cycle_table`): T_i, max |Δq|, max |Δq̇| (whole cycle and
+  after a window past the impact), V(t_si⁺), V2(t_si⁺), the feedforward's peak, and how
+  many cycle starts V and V2 rise at.
 
-Modules (one concept each): :mod:`~.protocols` (the log and reference types read),
-:mod:`~.tracking` (errors, cycle times and (19)), :mod:`~.lyapunov` (V of (21), V(t_si⁺)
-and its contraction (31)), :mod:`~.feedforward` (u of (32) from the log, u_d and V2 of
-(34)).
+Every function that takes a trajectory refuses a batch log with a
+:class:`BatchTrajectoryError` saying to pass ``traj.robot(i)``.
+
+Modules (one concept each): :mod:`~.protocols` (the log and reference types read, the
+batch guard), :mod:`~.tracking` (errors, cycle times and (19)), :mod:`~.lyapunov` (V of
+(21), V(t_si⁺) and its ratios), :mod:`~.feedforward` (u of (32) from the log, u_d of
+(34)), :mod:`~.lyapunov2` (V2 of (34), both integrals), :mod:`~.cycles` (the per-cycle
+table, c12 of (31)).
 """
 
-from impactpb.analysis.feedforward import desired_torque, feedforward_from_log, lyapunov_v2
+from impactpb.analysis.cycles import (
+    DV_WINDOW,
+    Contraction,
+    CycleRow,
+    CycleTable,
+    contraction_estimate,
+    cycle_table,
+    rises,
+)
+from impactpb.analysis.feedforward import desired_torque, feedforward_from_log
 from impactpb.analysis.lyapunov import (
     ImpactLyapunov,
     gain_matrix,
@@ -27,7 +45,8 @@ from impactpb.analysis.lyapunov import (
     lyapunov_v,
     lyapunov_v_trajectory,
 )
-from impactpb.analysis.protocols import FloatArray
+from impactpb.analysis.lyapunov2 import FeedforwardTerms, feedforward_terms, lyapunov_v2
+from impactpb.analysis.protocols import BatchTrajectoryError, FloatArray, require_single
 from impactpb.analysis.tracking import (
     CycleStatistics,
     cycle_statistics,
@@ -37,12 +56,21 @@ from impactpb.analysis.tracking import (
 )
 
 __all__ = [
+    "DV_WINDOW",
+    "BatchTrajectoryError",
+    "Contraction",
+    "CycleRow",
     "CycleStatistics",
+    "CycleTable",
+    "FeedforwardTerms",
     "FloatArray",
     "ImpactLyapunov",
+    "contraction_estimate",
     "cycle_statistics",
+    "cycle_table",
     "desired_torque",
     "feedforward_from_log",
+    "feedforward_terms",
     "gain_matrix",
     "lyapunov_at_impacts",
     "lyapunov_v",
@@ -50,5 +78,7 @@ __all__ = [
     "lyapunov_v_trajectory",
     "max_abs_error",
     "max_error_per_second",
+    "require_single",
+    "rises",
     "tracking_errors",
 ]

@@ -1,6 +1,9 @@
 """The Lyapunov-like function V of eq. (21), along a run and just after each impact.
 
-V(t_si⁺) / V(t_s(i−1)⁺) is the per-cycle contraction c12 of eq. (31). V uses the model
+The per-cycle ratios V(t_si⁺) / V(t_s(i−1)⁺) are reported as what they are: they equal
+c12 of eq. (31) only when c13 = 0, which neither controller has in general (the PD keeps a
+residual error, c3 of (22) ≠ 0). :func:`impactpb.analysis.cycles.contraction_estimate`
+estimates c12 and c13 where (31) applies (the PD (20) of Section III). V uses the model
 (the inertia matrix R(q)): it is analysis, not control.
 """
 
@@ -12,7 +15,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike
 
-from impactpb.analysis.protocols import FloatArray, ReferenceLike, TrajectoryLike
+from impactpb.analysis.protocols import (
+    BatchTrajectoryError,
+    FloatArray,
+    ReferenceLike,
+    TrajectoryLike,
+    require_single,
+)
 from impactpb.analysis.tracking import tracking_errors
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
@@ -69,7 +78,12 @@ def lyapunov_v(
 
     Returns:
         V [J] at each sample, (N,).
+
+    Raises:
+        BatchTrajectoryError: ``q`` is a batch's ``(B, N, n)`` (pass one robot's rows).
     """
+    if np.ndim(q) == 3:
+        raise BatchTrajectoryError("lyapunov_v", int(np.shape(q)[0]))
     q = np.atleast_2d(q)
     dq = np.atleast_2d(dq)
     ddq = np.atleast_2d(ddq)
@@ -98,7 +112,11 @@ def lyapunov_v_trajectory(
 
     Returns:
         V [J], (N,).
+
+    Raises:
+        BatchTrajectoryError: ``traj`` is a batch (pass ``traj.robot(i)``).
     """
+    require_single(traj, "lyapunov_v_trajectory")
     dq, ddq = tracking_errors(traj)
     return lyapunov_v(robot, traj.q, dq, ddq, kp, kv, alpha)
 
@@ -110,7 +128,8 @@ class ImpactLyapunov:
     Attributes:
         t: Impact times t_si [s].
         v_post: V(t_si⁺) [J].
-        contraction: V(t_si⁺) / V(t_s(i−1)⁺) for i ≥ 2 (the c12 of eq. (31) when c13 = 0).
+        contraction: V(t_si⁺) / V(t_s(i−1)⁺) for i ≥ 2 (the per-cycle ratios; c12 of
+            eq. (31) only when c13 = 0).
     """
 
     t: FloatArray
@@ -118,10 +137,18 @@ class ImpactLyapunov:
     contraction: FloatArray
 
     def geometric_mean_contraction(self, skip: int = 0) -> float:
-        """Geometric mean of the contraction ratios after the first ``skip`` cycles."""
+        """Geometric mean of the ratios after the first ``skip`` cycles (not c12 of (31)).
+
+        A mean hides the cycles in which V(t_si⁺) rises (:attr:`rises`).
+        """
         c = self.contraction[skip:]
         c = c[np.isfinite(c) & (c > 0)]
         return float(np.exp(np.mean(np.log(c)))) if len(c) else float("nan")
+
+    @property
+    def rises(self) -> int:
+        """Number of cycles i ≥ 2 in which V(t_si⁺) > V(t_s(i−1)⁺)."""
+        return int(np.sum(np.diff(self.v_post) > 0.0))
 
 
 def lyapunov_at_impacts(
@@ -148,7 +175,11 @@ def lyapunov_at_impacts(
 
     Returns:
         The sequence and its contraction ratios.
+
+    Raises:
+        BatchTrajectoryError: ``traj`` is a batch (pass ``traj.robot(i)``).
     """
+    require_single(traj, "lyapunov_at_impacts")
     t = np.asarray(traj.impact_t, dtype=float)
     ok = np.isfinite(t)
     t = t[ok]

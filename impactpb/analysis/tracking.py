@@ -12,7 +12,12 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from impactpb.analysis.protocols import FloatArray, TrajectoryLike
+from impactpb.analysis.protocols import (
+    BatchTrajectoryError,
+    FloatArray,
+    TrajectoryLike,
+    require_single,
+)
 
 __all__ = [
     "CycleStatistics",
@@ -31,7 +36,11 @@ def tracking_errors(traj: TrajectoryLike) -> tuple[FloatArray, FloatArray]:
 
     Returns:
         ``(dq, ddq)``: Δq = q − q_d [rad] and Δq̇ = q̇ − q̇_d [rad/s], each (N, n).
+
+    Raises:
+        BatchTrajectoryError: ``traj`` is a batch (pass ``traj.robot(i)``).
     """
+    require_single(traj, "tracking_errors")
     return traj.q - traj.q_d, traj.v - traj.v_d
 
 
@@ -45,7 +54,11 @@ def max_abs_error(traj: TrajectoryLike, t_start: float, t_end: float | None = No
 
     Returns:
         max |Δq| [rad] in the window, NaN when the window holds no sample.
+
+    Raises:
+        BatchTrajectoryError: ``traj`` is a batch (pass ``traj.robot(i)``).
     """
+    require_single(traj, "max_abs_error")
     t_end = float(traj.t[-1]) if t_end is None else t_end
     mask = (traj.t >= t_start) & (traj.t <= t_end)
     if not np.any(mask):
@@ -61,7 +74,11 @@ def max_error_per_second(traj: TrajectoryLike) -> FloatArray:
 
     Returns:
         Array of length ceil(duration).
+
+    Raises:
+        BatchTrajectoryError: ``traj`` is a batch (pass ``traj.robot(i)``).
     """
+    require_single(traj, "max_error_per_second")
     err = np.max(np.abs(traj.q - traj.q_d), axis=1)
     seconds = int(np.ceil(traj.t[-1] - 1e-12))
     out = np.full(max(seconds, 1), np.nan)
@@ -104,8 +121,14 @@ def cycle_statistics(
 
     Returns:
         The statistics.
+
+    Raises:
+        BatchTrajectoryError: ``cycle_times`` is a batch's ``(B, K)`` array (pass
+            ``traj.robot(i).cycle_times``).
     """
     times = np.asarray(cycle_times, dtype=float)
+    if times.ndim > 1:
+        raise BatchTrajectoryError("cycle_statistics", int(times.shape[0]))
     times = times[np.isfinite(times)]
     outside = int(np.sum((times <= period - overrun) | (times >= period + overrun)))  # eq. (19)
     tail = times[-last:]

@@ -1,7 +1,10 @@
 """``impactpb check CONFIG``: validate a config and design its reference, without simulating.
 
 Prints the robot, the surface, the reference design with its conditions (12)-(14), the
-controller and the feasibility of the initial state, then ``ok: the config is valid``.
+controller, the paper's conditions on the gains ((21) positive definiteness of V, (35) per
+joint, each with ``holds`` or ``VIOLATED``) and the feasibility of the initial state, then
+``ok: the config is valid`` (a violated condition is reported, not an error: the paper's
+own gains violate (35) on joint 2).
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ from impactpb.cli.exit_codes import EXIT_OK
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
     from impactpb.config import BuiltExperiment
+    from impactpb.config.controller_gains import ControllerGains
     from impactpb.robot import Robot
 
 __all__ = ["check_command", "format_vector"]
@@ -51,21 +55,34 @@ def _describe_controller(c: dict[str, Any]) -> str:
     text = f"{kind}, kv = {c['kv']} N·m·s/rad, kp = {c['kp']} N·m/rad"
     if kind == "repetitive":
         text += f", alpha = {c['alpha']:g} 1/s, beta = {c['beta']} N·m·s/rad"
-    return text
+    return text + _describe_learning(c)
 
 
-def _print_gains(built: BuiltExperiment) -> None:
+def _describe_learning(c: dict[str, Any]) -> str:
+    """``, update causal, filter gaussian (20 Hz), leakage 0.01`` of a repetitive controller."""
+    if c.get("type") != "repetitive":
+        return ""
+    text = f", update {c.get('update', 'causal')}"
+    filt = c.get("filter", "none")
+    text += f", filter {filt}" + ("" if filt == "none" else f" ({c.get('filter_cutoff'):g} Hz)")
+    leak = float(c.get("leakage") or 0.0)
+    return text + (f", leakage {leak:g}" if leak else "")
+
+
+def _print_gains(built: BuiltExperiment) -> ControllerGains | None:
     """Per joint by name: inertia range along the reference, gains and margins (docs/gains.md).
 
     A margin is bound / value of one inequality (> 1: holds); ``nyq`` is the growth per
     cycle of the update (33)'s Nyquist mode and ``learn`` its contraction of a slow error.
-    """
-    from impactpb.config.controller_gains import controller_gains
 
-    cfg = built.experiment.config
-    if cfg.controller.type == "none" or built.reference is None:
-        return
-    g = controller_gains(cfg, built.robot, built.reference)
+    Returns:
+        The gains with their margins (None without a PD or repetitive controller).
+    """
+    from impactpb.outputs.stability import stability_gains
+
+    g = stability_gains(built)
+    if g is None:
+        return None
     inr, mg = g.inertia, g.margins
     assert inr is not None and mg is not None
     if g.derived is not None:
@@ -88,6 +105,38 @@ def _print_gains(built: BuiltExperiment) -> None:
               f"kp {kp[j]:.4g}, beta {beta[j]:.4g} | {mg.pd_v[j]:.3g}, {mg.pd_p[j]:.3g}, "
               f"{mg.v21[j]:.3g}, {mg.vdot[j]:.3g}, {mg.c35_v[j]:.3g}, {mg.c35_p[j]:.3g} | "
               f"{mg.nyquist[j]:.2g}, {mg.learning[j]:.2g}")
+    return g
+
+
+def _verdict(holds: bool) -> str:
+    return "holds" if holds else "VIOLATED"
+
+
+def _print_conditions(built: BuiltExperiment, gains: ControllerGains | None) -> None:
+    """The paper's conditions (13), (14), (21), (35), each ``holds`` or ``VIOLATED``.
+
+    The same block as metrics.json's ``conditions`` (:mod:`impactpb.outputs.stability`);
+    (19) is a property of the run, reported there.
+    """
+    from impactpb.outputs.stability import conditions_entry
+
+    c = conditions_entry(built, gains, None)
+    print("conditions (a margin is bound/value, > 1: holds):")
+    if c["13"] is not None:
+        print(f"  (13) c_wmax = {c['13']['c_wmax']:.4g}: {_verdict(c['13']['holds'])}; "
+              f"(14) c_v = {c['14']['c_v']:.4g} 1/s: {_verdict(c['14']['holds'])}")
+    print("  (19) Td - Ts < T_i < Td + Ts: checked on the run (metrics.json conditions.19)")
+    if c["21"] is not None:
+        v = c["21"]
+        joints = ", ".join(f"{p['joint']} {p['margin']:.3g}" for p in v["per_joint"])
+        print(f"  (21) V positive definite, alpha = {v['alpha']:.4g} 1/s: alpha_max/alpha "
+              f"{joints}; min eig(Kp + a Kv - a^2 R) = {v['min_eigenvalue']:.4g}: "
+              f"{_verdict(v['holds'])}")
+    for p in [] if c["35"] is None else c["35"]["per_joint"]:
+        print(f"  (35) {p['joint']}: Kv + d - beta = {p['kv_plus_d_minus_beta']:.4g} (margin "
+              f"{p['margin_v']:.3g}), alpha Kp - beta alpha^2 = "
+              f"{p['alpha_kp_minus_beta_alpha2']:.4g} (margin {p['margin_p']:.3g}): "
+              f"{_verdict(p['holds'])}")
 
 
 def _print_limits(built: BuiltExperiment) -> None:
@@ -190,7 +239,7 @@ def check_command(args: argparse.Namespace) -> int:
     print(f"impact: restitution e = {cfg.impact.restitution:g}")
     _print_reference(built)
     print(f"controller: {_describe_controller(cfg.controller.model_dump())}")
-    _print_gains(built)
+    _print_conditions(built, _print_gains(built))
     _print_initial(built)
     s = cfg.sim
     print(f"sim: duration {s.duration:g} s, control rate {s.control_rate:g} Hz, "

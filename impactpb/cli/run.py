@@ -96,7 +96,7 @@ def _run_into(
         trajectory, failure, wall = _simulate(watchers)
         design = None if built.design is None else built.design.summary()
         metrics = outputs.write_run(out_dir, exp, trajectory, built.robot, wall, failure,
-                                    design=design)
+                                    design=design, built=built)
         written = [outputs.CONFIG_FILE, outputs.METRICS_FILE]
         if trajectory is not None:
             written.insert(1, outputs.TRAJECTORY_FILE)

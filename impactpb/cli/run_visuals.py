@@ -21,15 +21,18 @@ __all__ = ["write_figures", "write_html"]
 
 
 def _impact_lyapunov(built: BuiltExperiment, trajectory: Any) -> Any:
-    """V(t_si⁺) of eq. (21) per impact for the figures (repetitive controller, single run)."""
+    """The per-cycle table (V, V2, max |Δq̇|, feedforward peak) for the figures.
+
+    Repetitive controller, single run (:func:`impactpb.analysis.cycle_table`).
+    """
     cfg = built.experiment.config.controller
     if built.reference is None or cfg.type != "repetitive" or np.ndim(trajectory.q) != 2:
         return None
-    from impactpb.analysis import lyapunov_at_impacts
+    from impactpb.analysis import cycle_table
 
-    ctrl = built.controller  # its gains: the config's or derived from the arm
-    return lyapunov_at_impacts(built.robot, trajectory, built.reference,
-                               ctrl.kp.matrix, ctrl.kv.matrix, ctrl.alpha)  # type: ignore[attr-defined]
+    ctrl: Any = built.controller  # its gains: the config's or derived from the arm
+    return cycle_table(built.robot, trajectory, built.reference, ctrl.kp.matrix,
+                       ctrl.kv.matrix, ctrl.alpha, ctrl.learning_gain.matrix)
 
 
 def write_figures(built: BuiltExperiment, trajectory: Any, out_dir: Path) -> list[str]:

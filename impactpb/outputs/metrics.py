@@ -27,6 +27,13 @@ over the batch under ``worst``):
 ``reference_design``            the reference's design summary: c_wmax (13), c_v (14),
                                 normal impact/exit speeds [m/s], stroke [m], ...
 ``versions``                    impactpb, pinocchio, numpy, python
+``cycles``, ``cycle_summary``   the per-cycle table: T_i, max |Δq|, max |Δq̇| (whole cycle
+                                and after a window), V(t_si⁺), V2(t_si⁺), the
+                                feedforward's peak; rises of V and V2, c12 of (31)
+                                where it applies (:mod:`~impactpb.outputs.stability`;
+                                with the built experiment only)
+``conditions``                  (13), (14), (19), (21) positive definiteness, (35) per
+                                joint with margins (likewise)
 ``files``                       what the other files hold: ``config_sha256`` of
                                 config.yaml, the trajectory's ``rows`` and ``impacts``;
                                 :func:`~impactpb.outputs.load_run` refuses a directory
@@ -48,8 +55,10 @@ import numpy as np
 
 from impactpb.errors import SimulationInterrupted
 from impactpb.outputs.robot_metrics import robot_metrics, worst_case
+from impactpb.outputs.stability import conditions_entry, cycles_entry, stability_gains
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
+    from impactpb.config import BuiltExperiment
     from impactpb.errors import SimulationError
     from impactpb.robot import Robot
     from impactpb.sim import Trajectory
@@ -151,22 +160,36 @@ def _steps(trajectory: Trajectory, rows: int) -> Any:
 
 def _add_robot_metrics(
     out: dict[str, Any], trajectory: Trajectory, robot: Robot | None,
-    period: float | None, overrun: float | None,
+    period: float | None, overrun: float | None, built: BuiltExperiment | None = None,
 ) -> None:
-    """Add the per-robot metrics: inline for one robot, ``robots`` and ``worst`` for a batch."""
+    """Add the per-robot metrics: inline for one robot, ``robots`` and ``worst`` for a batch.
+
+    With ``built``, each robot's ``cycles`` and ``cycle_summary`` and the run's
+    ``conditions`` (:mod:`~impactpb.outputs.stability`).
+    """
     size = out["batch_size"]
+    gains = None if built is None else stability_gains(built, strict=False)
+
+    def one(traj: Any) -> dict[str, Any]:
+        m = robot_metrics(traj, robot, period, overrun)
+        if built is not None:
+            m.update(cycles_entry(built, traj, gains))
+        return m
+
     if np.asarray(trajectory.q).ndim == 3:
-        per_robot = [
-            robot_metrics(trajectory.robot(i), robot, period, overrun) for i in range(size)
-        ]
+        per_robot = [one(trajectory.robot(i)) for i in range(size)]
         out["worst"] = worst_case([json_ready(m) for m in per_robot])
         out["robots"] = per_robot
-        return
-    single = robot_metrics(trajectory, robot, period, overrun)
-    logged = single.pop("failure")
-    if out["failure"] is None and logged is not None:
-        out["failure"] = {**logged, "robot": None}
-    out.update(single)
+        outside = out["worst"].get("cycles_outside_19")
+    else:
+        single = one(trajectory)
+        logged = single.pop("failure")
+        if out["failure"] is None and logged is not None:
+            out["failure"] = {**logged, "robot": None}
+        out.update(single)
+        outside = single.get("cycles_outside_19")
+    if built is not None:  # (19): the worst robot of a batch
+        out["conditions"] = conditions_entry(built, gains, outside)
 
 
 def compute_metrics(
@@ -176,6 +199,7 @@ def compute_metrics(
     overrun: float | None = None,
     wall_time: float | None = None,
     failure: SimulationError | None = None,
+    built: BuiltExperiment | None = None,
 ) -> dict[str, Any]:
     """The metrics of a run (see the module docstring for the keys).
 
@@ -186,6 +210,8 @@ def compute_metrics(
         overrun: Reference overrun T_s [s].
         wall_time: Wall-clock time of the simulation [s].
         failure: The simulation error of a failed run.
+        built: The built experiment (gains, reference, design): adds ``cycles``,
+            ``cycle_summary`` and ``conditions``; None leaves them out.
 
     Returns:
         Plain JSON-ready data (NaN/inf replaced by None).
@@ -204,7 +230,7 @@ def compute_metrics(
         "batch_size": int(q.shape[0]) if q.ndim == 3 else 1,
         "accuracy": _meta(trajectory).get("accuracy"),
     }
-    _add_robot_metrics(out, trajectory, robot, period, overrun)
+    _add_robot_metrics(out, trajectory, robot, period, overrun, built)
     out["versions"] = versions()
     cleaned: dict[str, Any] = json_ready(out)
     return cleaned

@@ -16,7 +16,7 @@ from impactpb.outputs.layout import CONFIG_FILE, METRICS_FILE, file_record
 from impactpb.outputs.metrics import compute_metrics, failure_metrics, json_ready
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
-    from impactpb.config import Experiment
+    from impactpb.config import BuiltExperiment, Experiment
     from impactpb.errors import SimulationError
     from impactpb.robot import Robot
     from impactpb.sim import Trajectory
@@ -47,6 +47,7 @@ def write_run(
     wall_time: float | None = None,
     failure: SimulationError | None = None,
     design: Mapping[str, Any] | None = None,
+    built: BuiltExperiment | None = None,
 ) -> dict[str, Any]:
     """Write ``config.yaml``, ``trajectory.npz`` and ``metrics.json`` into ``out_dir``.
 
@@ -60,6 +61,8 @@ def write_run(
         failure: The simulation error of a failed run.
         design: The reference design summary (``DesignedReference.summary()``: c_wmax,
             c_v, impact speeds, ...), stored under ``reference_design``.
+        built: The built experiment: adds the per-cycle table (``cycles``,
+            ``cycle_summary``) and the ``conditions`` block (:func:`compute_metrics`).
 
     Returns:
         The metrics written.
@@ -76,7 +79,8 @@ def write_run(
         overrun = ref.overrun if ref is not None else None
         if trajectory is not None:
             trajectory.save(out)
-            metrics = compute_metrics(trajectory, robot, period, overrun, wall_time, failure)
+            metrics = compute_metrics(trajectory, robot, period, overrun, wall_time, failure,
+                                      built=built)
         else:
             metrics = failure_metrics(failure, wall_time)
         if design is not None:

@@ -13,8 +13,8 @@ rows a point has the same results whether it ran alone or in any batch.
 ``max_abs_dq_last_5s``      max_j |Δq_j| over [t_end − 5 s, t_end] [rad]
 ``max_abs_dq_per_second``   max_j |Δq_j| over each second [k, k+1) [rad] (a list)
 ``min_signed_distance``     min f over the tick rows [m]
-``v2_ratio``                V2(t_sK⁺) / V2(0) of eq. (34), K the last impact (< 1: V2 fell);
-                            repetitive controller only, else null
+``v2_ratio``                V2(t_sK⁺) / V2(0) of eq. (34) with both integrals, K the last
+                            impact (< 1: V2 fell); repetitive controller only, else null
 ``simulated_time``          [s]
 ========================== =================================================================
 
@@ -51,7 +51,7 @@ def tick_rows(traj: Any) -> Any:
 
 
 def _v2_ratio(built: Any, view: Any) -> float | None:
-    """V2(t_sK⁺)/V2(0) of eq. (34) on the tick rows; None without repetitive control."""
+    """V2(t_sK⁺)/V2(0) of eq. (34), both integrals, on the tick rows; None without learning."""
     from impactpb.analysis import lyapunov_v2
 
     ctl = built.experiment.config.controller

@@ -3,16 +3,24 @@
 =========================  ===========================================================
 ``joint_tracking.png``     Fig. 5 (a)/(b) style: each joint q_j(t) and q_d,j(t) [rad],
                            impacts as vertical lines
-``tracking_errors.png``    Δq = q − q_d [rad] and Δq̇ = q̇ − q̇_d [rad/s] over time
+``tracking_errors.png``    Δq = q − q_d [rad] and Δq̇ = q̇ − q̇_d [rad/s] over time,
+                           with each cycle's feedforward peak marked (given a cycle
+                           table)
 ``tip_path.png``           Fig. 6 style: the tip path in the plane of motion, desired
                            x_d = f(q_d) and actual x = f(q), the surface's trace, impacts
-``cycles.png``             per cycle i: max |Δq| (log), T_i against T_d with the
-                           T_d ± T_s band of assumption (19), and V(t_si⁺) when given
+``cycles.png``             per cycle i: T_i against T_d with the T_d ± T_s band of
+                           assumption (19), max |Δq| (log), and given a cycle table
+                           max |Δq̇| (whole cycle, after the window) and V(t_si⁺),
+                           V2(t_si⁺); V(t_si⁺) alone from an ImpactLyapunov
 ``batch_summary.png``      batches only: median and 10-90 % band over the robots of
                            max_j |Δq_j|(t), max_j |Δq̇_j|(t) and T_i
 =========================  ===========================================================
 
 For a batch the single-robot figures are those of robot 0.
+
+``lyapunov`` may be V(t_si⁺) per impact, an :class:`impactpb.analysis.ImpactLyapunov`
+(``v_post``) or an :class:`impactpb.analysis.CycleTable` (``rows`` with ``v_post``,
+``v2_post``, ``max_abs_dv``, ``max_abs_dv_late``, ``feedforward_peak`` and its time).
 """
 
 from __future__ import annotations
@@ -84,7 +92,8 @@ def write_figures(
         out_dir: The run folder; figures go to its ``figures/`` subfolder (created).
         td: Desired period T_d [s]; default ``reference.period`` when a reference is given.
         ts: Overrun T_s [s]; default ``reference.overrun``.
-        lyapunov: V(t_si⁺) per impact (K,) [J] or an object with ``v_post``, or None.
+        lyapunov: V(t_si⁺) per impact (K,) [J], an object with ``v_post``, or a cycle
+            table (an object with ``rows``, module docstring), or None.
         reference: The reference (``period``, ``overrun``), or None.
 
     Returns:
@@ -102,13 +111,17 @@ def write_figures(
     written = [save_png(plot_joint_tracking(run.t, run.q0, first["q_d"], first["impact_t"], names,
                                             title=f"Joint angles: actual and desired{who}"),
                         fig_dir / "joint_tracking.png")]
+    columns = _table_columns(lyapunov)
     if first["q_d"] is not None and first["v"] is not None and first["v_d"] is not None:
+        peaks = None if columns is None else (columns["feedforward_peak_time"],
+                                              columns["feedforward_peak"])
         written.append(save_png(plot_tracking_errors(run.t, run.q0, first["v"], first["q_d"],
                                                      first["v_d"], first["impact_t"], names,
-                                                     title=f"Tracking errors{who}"),
+                                                     title=f"Tracking errors{who}",
+                                                     feedforward_peaks=peaks),
                                 fig_dir / "tracking_errors.png"))
     written.append(save_png(_tip_path_figure(run, robot, surface), fig_dir / "tip_path.png"))
-    cycles = _cycles_figure(run, td, ts, lyapunov)
+    cycles = _cycles_figure(run, td, ts, lyapunov if columns is None else columns)
     if cycles is not None:
         written.append(save_png(cycles, fig_dir / "cycles.png"))
     everyone = run.arrays
@@ -165,11 +178,25 @@ def _tip_path_figure(run: _RunArrays, robot: Any, surface: Any) -> Figure:
                          title=f"Tip path in the plane of motion{run.who}")
 
 
+_COLUMNS = ("v_post", "v2_post", "max_abs_dv", "max_abs_dv_late", "feedforward_peak",
+            "feedforward_peak_time")
+
+
+def _table_columns(lyapunov: Any) -> dict[str, FloatArray] | None:
+    """The per-cycle columns of a cycle table (an object with ``rows``), else None."""
+    rows = getattr(lyapunov, "rows", None)
+    if rows is None:
+        return None
+    return {name: np.array([np.nan if getattr(r, name) is None else getattr(r, name)
+                            for r in rows], dtype=float) for name in _COLUMNS}
+
+
 def _cycles_figure(run: _RunArrays, td: float | None, ts: float | None,
                    lyapunov: Any) -> Figure | None:
     """The cycle figure of robot 0, or None without one cycle time per impact.
 
-    A Lyapunov series that does not match robot 0's cycles of a batch is left out.
+    ``lyapunov`` is V(t_si⁺) (or has ``v_post``), or the columns of a cycle table. A
+    series that does not match robot 0's cycles of a batch is left out.
     """
     first = run.first
     cycle_times = first["cycle_times"]
@@ -181,7 +208,11 @@ def _cycles_figure(run: _RunArrays, td: float | None, ts: float | None,
         return None
     errors = None if first["q_d"] is None else cycle_max_errors(run.t, run.q0, first["q_d"],
                                                                  impacts)
-    v_post = lyapunov_values(lyapunov)
-    if v_post is not None and run.batched and v_post.size != cycle_times.size:
-        v_post = None
-    return plot_cycles(cycle_times, errors, td, ts, v_post, title=f"Cycles{run.who}")
+    table = lyapunov if isinstance(lyapunov, dict) else {}
+    v_post = table.get("v_post") if table else lyapunov_values(lyapunov)
+    extra = {name: table.get(key) for name, key in
+             (("v2", "v2_post"), ("max_dv", "max_abs_dv"), ("max_dv_late", "max_abs_dv_late"))}
+    if run.batched:
+        v_post = v_post if v_post is not None and v_post.size == cycle_times.size else None
+        extra = {k: v for k, v in extra.items() if v is not None and v.size == cycle_times.size}
+    return plot_cycles(cycle_times, errors, td, ts, v_post, title=f"Cycles{run.who}", **extra)

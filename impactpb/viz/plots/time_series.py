@@ -1,10 +1,17 @@
-"""Time-series figures of one robot: joint tracking (Fig. 5 style) and tracking errors."""
+"""Time-series figures of one robot: joint tracking (Fig. 5 style) and tracking errors.
+
+The tracking-error figure can mark, in each cycle, the time at which the learned
+feedforward peaks (:func:`impactpb.analysis.cycle_table`'s ``feedforward_peak_time``):
+the spike of the feedforward just after each impact is where Δq̇ stays large.
+"""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 
+import numpy as np
 import numpy.typing as npt
+from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from impactpb.viz.plots.inputs import check_series, check_times, impact_times
@@ -73,6 +80,7 @@ def plot_tracking_errors(
     impact_t: npt.ArrayLike | None = None,
     joint_names: Sequence[str] | None = None,
     title: str | None = None,
+    feedforward_peaks: tuple[npt.ArrayLike, npt.ArrayLike] | None = None,
 ) -> Figure:
     """Tracking errors Δq = q − q_d and Δq̇ = q̇ − q̇_d of every joint over time.
 
@@ -85,6 +93,8 @@ def plot_tracking_errors(
         impact_t: Impact times (K,) [s], drawn as vertical lines.
         joint_names: Names of the joints (legend).
         title: Figure title.
+        feedforward_peaks: ``(times [s], values [N·m])`` of the feedforward's peak in each
+            cycle, marked on both axes (the largest named in the legend), or None.
 
     Returns:
         Two axes: Δq [rad] and Δq̇ [rad/s].
@@ -109,8 +119,27 @@ def plot_tracking_errors(
     ax_v.set_ylabel(r"$\Delta\dot q = \dot q - \dot q_d$ [rad/s]")
     ax_q.set_title("position error", loc="left", fontsize="small")
     ax_v.set_title("velocity error (jumps at the impacts)", loc="left", fontsize="small")
+    if feedforward_peaks is not None:
+        _mark_feedforward_peaks(ax_q, ax_v, feedforward_peaks)
     ax_q.legend(loc="upper right", fontsize="small", ncol=min(n, 4))
     ax_v.set_xlabel("time $t$ [s]")
     ax_v.set_xlim(ts[0], ts[-1])
     fig.suptitle(title or "Tracking errors")
     return fig
+
+
+def _mark_feedforward_peaks(ax_q: Axes, ax_v: Axes,
+                            peaks: tuple[npt.ArrayLike, npt.ArrayLike]) -> None:
+    """Dotted lines at each cycle's feedforward peak; the largest value in the legend."""
+    times = np.asarray(peaks[0], dtype=float).reshape(-1)
+    values = np.asarray(peaks[1], dtype=float).reshape(-1)
+    ok = np.isfinite(times) & np.isfinite(values)
+    if not ok.any():
+        return
+    times, values = times[ok], values[ok]
+    k = int(np.argmax(values))
+    for ax in (ax_q, ax_v):
+        for i, t in enumerate(times):
+            ax.axvline(t, color="#9467bd", linewidth=0.8, linestyle=":",
+                       label=(f"feedforward peak per cycle (max {values[k]:.3g} N·m "
+                              f"at t = {times[k]:.3f} s)" if i == 0 and ax is ax_q else None))
