@@ -629,3 +629,13 @@ def test_view_stopped_by_sigterm_closes_its_viewer(
     (viewer,) = fake_viewer.instances
     assert viewer.closed
     assert signal.getsignal(signal.SIGTERM) == before  # the handler is restored
+
+
+def test_check_says_when_the_rate_was_picked_by_auto() -> None:
+    code, out, err = run_cli(["check", "impactpb/configs/zoo/ur10.yaml"])
+    assert code == 0, err
+    sim = next(line for line in out.splitlines() if line.startswith("sim:"))
+    assert "control rate 1000 Hz (picked by control_rate: auto" in sim
+    code, out, _ = run_cli(["check", "paper_2link"])
+    sim = next(line for line in out.splitlines() if line.startswith("sim:"))
+    assert "control rate 1000 Hz," in sim and "auto" not in sim

@@ -138,7 +138,8 @@ def test_derived_gains_meet_every_inequality_with_its_margin(rate: float) -> Non
     # every joint gets the same bandwidth and learning rate: β scales with the inertia
     np.testing.assert_allclose(g.kp / inertia.diag_min, g.omega**2, rtol=1e-12)
     np.testing.assert_allclose(g.beta / inertia.diag_min, g.beta[0] / 1.5, rtol=1e-12)
-    # one scalar β cannot serve: the light joint's Nyquist bound is 1e4 times smaller
+    # one scalar β cannot serve: the light joint's bounds ((35) and the update's sampled
+    # bound, both ∝ m) are 1e4 times smaller
     assert g.beta.max() / g.beta.min() > 1e3
 
 
@@ -155,6 +156,12 @@ def test_damped_joint_keeps_its_slow_pole_at_omega() -> None:
     # the damping raises the Nyquist bound of β: the damped joint learns faster than the
     # undamped bound h/(m(2 − b)) would allow
     assert g.beta[1] > NYQUIST_GROWTH * (2.0 - g.kv[1] * 1e-3 / m) * m / 1e-3
+    # with the causal update (33) (the default) nothing but condition (35) binds β here: the
+    # joint learns a slow error at βα/Kp = 0.25 per cycle (the literal update: 0.005)
+    assert np.all(g.beta == g.beta_35) and g.full_bandwidth
+    lit = derive_gains(inertia, 1e-3, period=1.0, restitution=0.5, update="literal")
+    assert g.beta[1] * g.alpha / g.kp[1] == pytest.approx(0.25, abs=0.01)
+    assert lit.beta[1] * lit.alpha / lit.kp[1] < 0.01 and not lit.full_bandwidth
 
 
 def test_strongly_coupled_inertia_scales_the_gains_until_the_coupled_pd_is_stable() -> None:
@@ -238,3 +245,95 @@ def test_margins_dataclass_is_frozen() -> None:
     with pytest.raises(AttributeError):
         m.coupled = 2.0  # type: ignore[misc]
     assert replace(m, coupled=2.0).coupled == 2.0
+
+
+# ------------------------------------------------- the sampled update (33) and the rate
+
+
+def _lifted_update(m: float, d: float, kv: float, kp: float, alpha: float, h: float,
+                   beta: float, ticks: int, causal: bool) -> np.ndarray:
+    """The per-cycle map ``u ← u − β e`` of one joint, lifted over ``ticks`` ticks.
+
+    Built from the joint's impulse response, simulated tick by tick (the ZOH step of
+    ``m q̈ + d q̇ = τ`` integrated by a fine RK4, not the gain rule's closed form): ``e`` at
+    tick ``k`` is ``Σ_{i<k} g_{k−i} u_i``; the causal update pairs ``u_k`` with ``e_{k+1}``.
+    """
+    def step(x: np.ndarray, tau: float) -> np.ndarray:
+        def f(y: np.ndarray) -> np.ndarray:
+            return np.array([y[1], (tau - d * y[1]) / m])
+
+        sub = 50
+        dt = h / sub
+        for _ in range(sub):
+            k1 = f(x)
+            k2 = f(x + dt / 2 * k1)
+            k3 = f(x + dt / 2 * k2)
+            k4 = f(x + dt * k3)
+            x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        return x
+
+    x = np.zeros(2)
+    markov = np.zeros(ticks + 1)
+    for k in range(ticks + 1):  # response of e = α q + q̇ to u = δ at tick 0
+        tau = (1.0 if k == 0 else 0.0) - kp * x[0] - kv * x[1]
+        x = step(x, tau)
+        markov[k] = alpha * x[0] + x[1]  # e at tick k + 1
+    lag = 0 if causal else 1  # causal: u_j reaches e_{i+1}; literal: e_i
+    p = np.zeros((ticks, ticks))
+    for i in range(ticks):
+        for j in range(i + 1 - lag):
+            p[i, j] = markov[i - j - lag]
+    return np.eye(ticks) - beta * p
+
+
+@pytest.mark.parametrize("update", ["causal", "literal"])
+def test_learning_response_is_the_lifted_update_of_the_simulated_joint(update: str) -> None:
+    """max_θ |1 − β w(θ)|, the rule's per-cycle gain, is the lifted map's norm (long cycles)."""
+    from impactpb.config.gains_from_arm import learning_growth, learning_response, nyquist_gain
+
+    m, d, h, ticks = 0.01, 0.05, 1e-3, 600
+    kv, kp, alpha = 2 * 31.4 * m, 31.4**2 * m + 31.4 * d, 15.7
+    beta = 0.5 * kp / alpha  # the rule's (35) value: literal grows at Nyquist, causal decays
+    lifted = _lifted_update(m, d, kv, kp, alpha, h, beta, ticks, update == "causal")
+    norm = np.linalg.norm(lifted, 2)
+    growth = learning_growth(m, d, kv, kp, alpha, h, beta, update)
+    assert norm == pytest.approx(1.0 + growth, abs=1e-4)
+    assert (growth > 0.0) is (update == "literal")
+    w = learning_response(m, d, kv, kp, alpha, h, update, np.array([1e-9, np.pi]))
+    assert w[0].real == pytest.approx(alpha / kp, rel=1e-6)  # a slow error: q = u / Kp
+    g = nyquist_gain(m, d, kv, kp, alpha, h)
+    assert w[1].real == pytest.approx(-g if update == "causal" else g, rel=1e-9)
+
+
+def test_auto_rate_is_the_lowest_with_the_full_bandwidth() -> None:
+    """Td = 0.1 s asks for ω = 2π·5/Td = 314 rad/s, which needs Kv h/m = 2ωh ≤ 0.5."""
+    from impactpb.config.controller_gains import AUTO_RATES
+
+    over = [*AUTO, "sim.control_rate=auto", "reference.period=0.1", "reference.overrun=0.03"]
+    exp = load_experiment("paper_2link", overrides=over)
+    assert exp.config.sim.control_rate == "auto"
+    built = exp.build()
+    need = 4.0 * 2.0 * np.pi * 5.0 / 0.1  # 1257 Hz
+    assert exp.config.sim.control_rate == min(r for r in AUTO_RATES if r >= need) == 1500.0
+    assert built.settings.control_rate == 1500.0
+    assert "control_rate: 1500.0" in exp.to_yaml()  # what was run
+    again = exp.with_overrides(["reference.period=1.0", "reference.overrun=0.3"])
+    assert again.config.sim.control_rate == "auto"
+    again.build()
+    assert again.config.sim.control_rate == 1000.0  # 1 s: 1 kHz gives the full bandwidth
+    # the literal update's Nyquist bound holds β below (35) at 1 kHz on the undamped arm
+    lit = load_experiment("paper_2link", overrides=[*AUTO, "sim.control_rate=auto",
+                                                    "controller.update=literal"])
+    lit.build()
+    assert lit.config.sim.control_rate > 1000.0
+
+
+def test_explicit_gains_with_auto_rate_keep_margin_2() -> None:
+    exp = load_experiment("paper_2link", overrides=["sim.control_rate=auto"])
+    exp.build()
+    assert exp.config.sim.control_rate == 1000.0  # the paper's gains: margin > 2 at 1 kHz
+    over = ["controller.kv=[80, 100, 50, 20, 20, 60]", "sim.control_rate=auto"]
+    ur5 = load_experiment("ur5_hammer_table", overrides=over)
+    ur5.build()  # refused at 1 kHz (test above), accepted at the rate auto picks
+    rate = ur5.config.sim.control_rate
+    assert isinstance(rate, float) and rate > 1000.0

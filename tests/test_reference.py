@@ -356,3 +356,19 @@ def test_reference_scalar_paths_agree_for_small_and_large_arms() -> None:
             q1, v1, a1 = ref.evaluate(float(s))
             np.testing.assert_allclose(np.concatenate((q1, v1, a1)),
                                        np.concatenate((q[i], v[i], a[i])), rtol=1e-15, atol=0)
+
+
+def test_impact_point_tolerance_scales_with_the_arm(paper_robot: Robot) -> None:
+    """Issue 12: a point 1.9e-6 m off a sphere was refused at a fixed 1e-6 m tolerance."""
+    from impactpb.reference.design import contact_tolerance
+
+    assert paper_robot.reach == pytest.approx(0.3 + 0.25, abs=1e-12)  # the two link lengths
+    assert contact_tolerance(paper_robot) == pytest.approx(5.5e-6, rel=1e-12)
+    ball = Sphere(center=(-0.35, -0.3, 0.0), radius=0.15 + 1.9e-6)  # the point is 1.9 µm inside
+    d = _design(paper_robot, surface=ball, overrun=0.15)
+    tip = paper_robot.tip_position(d.q_impact)
+    assert abs(float(ball.distance(tip))) <= 1e-12  # projected onto the surface
+    np.testing.assert_allclose(d.impact_point, [-0.2 + 1.9e-6, -0.3, 0.0], rtol=0, atol=1e-9)
+    with pytest.raises(ReferenceDesignError, match=r"f = -8e-06 m \(\|f\| must be <= 5.5e-06 m"):
+        _design(paper_robot, surface=Sphere(center=(-0.35, -0.3, 0.0), radius=0.150008),
+                overrun=0.15)

@@ -62,10 +62,32 @@ def test_placeholder_limits_are_unlimited(test_data_dir: Path) -> None:
 
 
 def test_missing_mesh_loads_without_visuals(test_data_dir: Path) -> None:
-    robot = Robot.from_urdf(test_data_dir / "missing_mesh.urdf", "tip")
+    with pytest.warns(UserWarning, match="missing.stl") as caught:
+        robot = Robot.from_urdf(test_data_dir / "missing_mesh.urdf", "tip")
     assert robot.visual_model is None
     assert robot.visual_error is not None and "missing.stl" in robot.visual_error
     assert robot.n == 2
+    # the warning names the file and every package dir searched (issue 12: no silent balls)
+    text = str(caught[0].message)
+    assert "package://nowhere/meshes/missing.stl" in text
+    for d in robot.package_dirs:
+        assert d in text
+    assert str(test_data_dir.resolve()) in text
+
+
+def test_mesh_found_through_a_package_dir_does_not_warn(tmp_path: Path,
+                                                         test_data_dir: Path) -> None:
+    import shutil
+    import warnings
+
+    mesh_dir = tmp_path / "pkgs" / "nowhere" / "meshes"
+    mesh_dir.mkdir(parents=True)
+    shutil.copy(test_data_dir / "missing_mesh.urdf", tmp_path / "arm.urdf")
+    (mesh_dir / "missing.stl").write_text("solid x\nendsolid x\n")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", UserWarning)
+        robot = Robot.from_urdf(tmp_path / "arm.urdf", "tip", package_dirs=[tmp_path / "pkgs"])
+    assert robot.visual_error is None or "not found" not in robot.visual_error
 
 
 BAD_FILES = [

@@ -229,6 +229,7 @@ def check_command(args: argparse.Namespace) -> int:
     from impactpb.config import load_experiment
 
     exp = load_experiment(args.config, overrides=args.overrides)
+    rate_auto = exp.config.sim.control_rate == "auto"
     built = exp.build()
     cfg = exp.config
     shipped = "" if Path(args.config).exists() else f", shipped: {exp.source}"
@@ -242,7 +243,8 @@ def check_command(args: argparse.Namespace) -> int:
     _print_conditions(built, _print_gains(built))
     _print_initial(built)
     s = cfg.sim
-    print(f"sim: duration {s.duration:g} s, control rate {s.control_rate:g} Hz, "
+    picked = " (picked by control_rate: auto, docs/gains.md)" if rate_auto else ""
+    print(f"sim: duration {s.duration:g} s, control rate {s.rate:g} Hz{picked}, "
           f"{s.substeps} RK4 substep(s) per tick")
     print("ok: the config is valid")
     return EXIT_OK

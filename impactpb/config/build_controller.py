@@ -37,7 +37,7 @@ def _horizon_and_dt(config: ExperimentConfig) -> tuple[float, float]:
     """
     ref = config.reference
     assert ref is not None  # guaranteed by check_consistency
-    dt = 1.0 / config.sim.control_rate
+    dt = 1.0 / config.sim.rate
     horizon = ref.period + ref.overrun
     if horizon < dt:
         raise ConfigError(

@@ -79,6 +79,7 @@ class Experiment:
         self.source = source
         self.base_dir = base_dir if base_dir is not None else Path.cwd()
         self._origins: dict[KeyPath, str] = dict(origins or {})
+        self._unresolved: ExperimentConfig | None = None  # the config before 'auto' resolved
 
     # ---------------------------------------------------------------- construction
     @classmethod
@@ -144,8 +145,9 @@ class Experiment:
 
     def with_overrides(self, overrides: Iterable[str]) -> Experiment:
         """A new experiment with ``key=value`` overrides applied to this resolved config."""
+        base = (self._unresolved or self.config).model_dump(mode="python")
         return Experiment.from_dict(
-            self.to_dict(), base_dir=self.base_dir, source=self.source, overrides=overrides
+            base, base_dir=self.base_dir, source=self.source, overrides=overrides
         )
 
     def __repr__(self) -> str:
@@ -228,6 +230,8 @@ class Experiment:
             else design_reference(robot, surface, cfg.reference, cfg.impact.restitution)
         )
         reference = None if design is None else run_reference(design, cfg)
+        if cfg.sim.control_rate == "auto":
+            cfg = self._resolve_rate(robot, reference)
         controller = build_controller(cfg, n, robot, reference)
         initial = build_initial_state(cfg, reference, n)
         distance = initial_tip_distance(plant, initial, cfg.initial, self._origins)
@@ -243,6 +247,21 @@ class Experiment:
             settings=SimSettings(**cfg.sim.model_dump()),
             initial_distance=distance,
         )
+
+    def _resolve_rate(self, robot: Robot, reference: Any) -> ExperimentConfig:
+        """Replace ``sim.control_rate: auto`` by the rate the rule picks (docs/gains.md).
+
+        The experiment's own config takes the rate, so that what it reports and writes
+        (``to_yaml``) is the run that was made; :meth:`with_overrides` starts again from
+        'auto'.
+        """
+        from impactpb.config.controller_gains import auto_control_rate
+
+        rate = auto_control_rate(self.config, robot, reference)
+        self._unresolved = self.config
+        self.config = self.config.model_copy(
+            update={"sim": self.config.sim.model_copy(update={"control_rate": rate})})
+        return self.config
 
     # --------------------------------------------------------------------- run
     def run(self, progress: ProgressCallback | None = None) -> Trajectory:

@@ -18,10 +18,12 @@ period, each margin is ``bound / value`` (> 1: the inequality holds, by that fac
   for the coupled arm ``α < min_s λ_min(R⁻¹ K_v)`` (``vdot_coupled``, a scalar);
 - ``c35_v``, ``c35_p``: condition (35), ``β < K_v + d`` (the arm's damping ``d`` adds to
   ``K_v``) and ``β α < K_p``;
-- ``nyquist``: the growth per cycle of the update (33)'s Nyquist mode on the joint alone
-  (``m = R_jj``, its damping exact), ``|1 − β G(−1)| − 1``
-  (:func:`~impactpb.config.gains_from_arm.nyquist_gain`; a rate per cycle, ≤ 0: it
-  decays);
+- ``nyquist``: the growth per cycle of the update (33)'s fastest-growing mode on the joint
+  alone (its damping exact): ``update: literal``, the Nyquist mode on ``m = R_jj``,
+  ``|1 − β G(−1)| − 1`` (:func:`~impactpb.config.gains_from_arm.nyquist_gain`);
+  ``update: causal``, ``max_θ |1 − β e^{jθ} G(e^{jθ})| − 1`` on the smallest effective
+  inertia (:func:`~impactpb.config.gains_from_arm.learning_growth`); a rate per cycle,
+  ≤ 0: every mode decays;
 - ``learning``: the update's contraction per cycle of a slow error, ``β α / K_p``.
 
 :func:`check_sampled_stability` raises a :class:`ConfigError` naming the joint, the bound
@@ -38,14 +40,16 @@ from numpy.typing import ArrayLike
 from impactpb.config.gains_from_arm import (
     FloatArray,
     InertiaAlongReference,
-    nyquist_gain,
-    nyquist_growth,
+    learning_growth,
 )
 from impactpb.errors import ConfigError
 
 __all__ = [
+    "MIN_CYCLE_RATIO",
     "GainMargins",
+    "check_period_for_stroke",
     "check_sampled_stability",
+    "coupled_margin_holds",
     "gain_margins",
     "lowest_stable_rate",
     "spectral_radius",
@@ -53,6 +57,9 @@ __all__ = [
 
 #: Highest control rate searched for the rate that makes explicit gains stable [Hz].
 MAX_RATE = 1e7
+#: Smallest ``ω_n Td / 2π`` of the slowest joint (``ω_n = √(K_p / M)``) that can follow the
+#: stroke: below it the PD follows less than ``MIN_CYCLE_RATIO² ≈ 1.6 %`` of it.
+MIN_CYCLE_RATIO = 0.125
 #: Slack on the spectral radius 1 (a zero gain leaves an eigenvalue on the unit circle).
 STABLE_TOL = 1e-9
 
@@ -129,11 +136,14 @@ def spectral_radius(inertia: InertiaAlongReference, kv: FloatArray, kp: FloatArr
     aug[:, n:2 * n, 2 * n:] = r_inv
     e = expm(aug * dt)
     closed = e[:, :2 * n, :2 * n] - e[:, :2 * n, 2 * n:] @ np.hstack([kp, kv])
+    if not np.all(np.isfinite(closed)):  # an absurd damping or gain overflows: not stable
+        return float("inf")
     return float(np.max(np.abs(np.linalg.eigvals(closed))))
 
 
 def gain_margins(inertia: InertiaAlongReference, dt: float, kv: ArrayLike, kp: ArrayLike,
-                 alpha: float | None = None, beta: ArrayLike | None = None) -> GainMargins:
+                 alpha: float | None = None, beta: ArrayLike | None = None,
+                 update: str = "causal") -> GainMargins:
     """The margins of gains on the arm at control period ``dt`` [s] (module docstring).
 
     Args:
@@ -143,6 +153,7 @@ def gain_margins(inertia: InertiaAlongReference, dt: float, kv: ArrayLike, kp: A
         kp: ``K_p`` [N·m/rad].
         alpha: ``α`` [1/s], or None (a PD: the learning margins are ``inf`` / 0).
         beta: ``β`` [N·m·s/rad], or None.
+        update: The update (33)'s sampled form, ``"causal"`` or ``"literal"``.
     """
     n = inertia.n
     kv_m, kp_m = _matrix(kv, n), _matrix(kp, n)
@@ -152,8 +163,9 @@ def gain_margins(inertia: InertiaAlongReference, dt: float, kv: ArrayLike, kp: A
     a = 0.0 if alpha is None else float(alpha)
     beta_d = np.zeros(n) if beta is None else np.diag(_matrix(beta, n)).copy()
     alpha_max = (kv_d + np.sqrt(kv_d * kv_d + 4.0 * m_max * kp_d)) / (2.0 * m_max)
-    nyquist = np.array([nyquist_growth(nyquist_gain(inertia.diag_min[j], inertia.damping[j],
-                                                    kv_d[j], kp_d[j], a, dt), beta_d[j])
+    m_learn = inertia.diag_min if update == "literal" else inertia.effective_min
+    nyquist = np.array([learning_growth(m_learn[j], inertia.damping[j], kv_d[j], kp_d[j], a,
+                                        dt, beta_d[j], update)
                         if b[j] < 2.0 else np.inf for j in range(n)])
     with np.errstate(divide="ignore", invalid="ignore"):
         learning = np.where(kp_d > 0.0, beta_d * a / np.where(kp_d > 0, kp_d, 1.0), 0.0)
@@ -172,6 +184,17 @@ def _stable(inertia: InertiaAlongReference, kv: FloatArray, kp: FloatArray,
             rate: float) -> bool:
     """Whether the coupled digital PD is stable at ``rate`` [Hz] (a zero gain: |z| = 1)."""
     return spectral_radius(inertia, kv, kp, 1.0 / rate) <= 1.0 + STABLE_TOL
+
+
+def coupled_margin_holds(inertia: InertiaAlongReference, kv: ArrayLike, kp: ArrayLike,
+                         rate: float, margin: float) -> bool:
+    """Whether the coupled PD's margin (rate / lowest stable rate) is at least ``margin``.
+
+    One spectral radius, at ``rate / margin``, instead of the search of
+    :func:`lowest_stable_rate` (the loop is stable above its lowest stable rate).
+    """
+    n = inertia.n
+    return _stable(inertia, _matrix(kv, n), _matrix(kp, n), rate / margin)
 
 
 def lowest_stable_rate(inertia: InertiaAlongReference, kv: FloatArray, kp: FloatArray,
@@ -246,3 +269,37 @@ def check_sampled_stability(inertia: InertiaAlongReference, dt: float, kv: Array
         f"the coupled digital PD diverges at {rate:g} Hz (spectral radius > 1 at a "
         f"posture of the reference); {fix} "
         "(gains: auto derives them, docs/gains.md)"))
+
+
+def check_period_for_stroke(inertia: InertiaAlongReference, kp: ArrayLike,
+                            period: float) -> None:
+    """Refuse a reference period too short for the stroke the gains can follow.
+
+    A joint's PD (20) follows the reference like ``M q̈ + K_v q̇ + K_p q = K_p q_r + …``: at
+    the cycle's fundamental ``2π / Td`` far above its natural frequency
+    ``ω_n = √(K_p / M)`` (``M = max_s R_jj``) it follows the fraction
+    ``≈ (ω_n Td / 2π)²`` of the stroke. Below :data:`MIN_CYCLE_RATIO` (1 %) an arm started
+    off the reference settles at the stroke's mean, on the free side, and never strikes.
+    Measured on the paper arm with its own gains and initial error (``Ts = 0.3 Td``, 15 s):
+    0 impacts for ``Td ≤ 0.085`` s (ratio ≤ 0.133), ≥ 150 for ``Td ≥ 0.09`` s (≥ 0.141);
+    the bound 0.125 refuses ``Td < 0.079`` s there, the runs in between strike nothing.
+
+    Raises:
+        ConfigError: ``reference.period``, naming the slowest joint, its ``ω_n`` and the
+            shortest period the gains can follow.
+    """
+    n = inertia.n
+    kp_d = np.diag(_matrix(kp, n))
+    omega_n = np.sqrt(np.maximum(kp_d, 0.0) / inertia.diag_max)
+    j = int(np.argmin(omega_n))
+    ratio = float(omega_n[j]) * period / (2.0 * np.pi)
+    if ratio >= MIN_CYCLE_RATIO:
+        return
+    shortest = 2.0 * np.pi * MIN_CYCLE_RATIO / float(omega_n[j]) if omega_n[j] > 0 else np.inf
+    raise ConfigError("reference.period", (
+        f"Td = {period:g} s is too short for the stroke: joint {inertia.joint_names[j]}'s "
+        f"closed-loop natural frequency sqrt(Kp/M) = {omega_n[j]:.3g} rad/s gives "
+        f"omega_n·Td/2pi = {ratio:.3g} < {MIN_CYCLE_RATIO:g}, so the PD follows about "
+        f"{100.0 * ratio * ratio:.2g} % of the stroke and the arm would not strike; lengthen "
+        f"reference.period to >= {shortest:.3g} s or raise the gains (gains: auto with "
+        "sim.control_rate: auto, docs/gains.md)"))

@@ -22,9 +22,13 @@ reference period ``Td`` and the restitution ``e`` into gains by the rule of
   (the coupled form ``K_v − α R ≻ 0`` is reported by the margins, not imposed);
 - ``β_j`` below ``LEARNING_FRACTION`` of both bounds of condition (35),
   ``β < K_v + d`` (the damping adds to ``K_v`` in V's derivative: ``u_d`` of (34) carries
-  ``D q̇_d``) and ``β < K_p / α``, and below the sampled-data bound of the update (33):
-  its Nyquist mode grows by ``|1 − β G(−1)| − 1`` per cycle (:func:`nyquist_gain`;
-  ``≈ β h / (m (2 − K_v h / m))`` undamped), kept ``≤ NYQUIST_GROWTH``;
+  ``D q̇_d``) and ``β < K_p / α``, and below the sampled-data bound of the update (33),
+  whose per-cycle gain at frequency θ is ``1 − β w(θ)``: with ``update: literal``
+  (``w = G``) its Nyquist mode grows by ``|1 − β G(−1)| − 1`` per cycle
+  (:func:`nyquist_gain`; ``≈ β h / (m (2 − K_v h / m))`` undamped), kept
+  ``≤ NYQUIST_GROWTH``; with ``update: causal`` (``w = z G``, the default) no mode may grow
+  by more than ``NYQUIST_GROWTH`` (:func:`learning_response`) on the joint's smallest
+  effective inertia, and β takes ``LEARNING_FRACTION`` of that bound;
 - the coupled loop: when the discretised coupled PD's margin (control rate over the lowest
   stable rate) is below ``COUPLED_MARGIN``, every ``m_j`` is scaled down until it is not.
 
@@ -36,7 +40,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -59,8 +63,11 @@ __all__ = [
     "InertiaAlongReference",
     "derive_gains",
     "inertia_along_reference",
+    "learning_growth",
+    "learning_response",
     "nyquist_gain",
     "nyquist_growth",
+    "sampled_beta_bound",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -75,13 +82,18 @@ CYCLES_PER_PERIOD = 5.0
 IMPACT_DECAY = 1e-3
 #: Fraction of the bounds of condition (35) taken by β (margin 1 / 0.5 = 2).
 LEARNING_FRACTION = 0.5
-#: Largest growth per cycle of the Nyquist mode of the sampled update (33).
+#: Largest growth per cycle of a mode of the sampled update (33) (literal: the Nyquist mode).
 NYQUIST_GROWTH = 0.01
 #: Smallest margin of the coupled digital PD (control rate / lowest stable rate) the derived
 #: gains keep; below it every ``m_j`` is scaled down (``controller_gains``).
 COUPLED_MARGIN = 2.0
 #: Reference phases at which the inertia is sampled.
 SAMPLES = 65
+#: Frequencies ``θ = ω h`` [rad/tick] at which the causal update's gain is checked:
+#: log-spaced from 10⁻⁵ π to π (a slow error learns at ``θ → 0``, the tick's mode at π).
+THETAS = np.pi * np.logspace(-5.0, 0.0, 400)
+#: The sampled forms of the update (33) (``controller.update``).
+UPDATES = ("causal", "literal")
 
 
 @dataclass(frozen=True)
@@ -128,6 +140,9 @@ class DerivedGains:
         omega_wanted: ``ω`` the reference asks for before the sampled-data cap [rad/s].
         omega_cap: Largest ``ω`` the sampled-data bound allows at this rate [rad/s].
         scale: The factor on the inertias the coupled-loop guard applied (1: none).
+        beta_35: ``β`` condition (35) alone allows (``LEARNING_FRACTION`` of its bounds)
+            ``(n,)``; ``beta < beta_35`` where the update's sampled-data bound acts.
+        update: The update (33)'s sampled form the β bound was computed for.
     """
 
     kv: FloatArray
@@ -138,6 +153,19 @@ class DerivedGains:
     omega_wanted: float
     omega_cap: float
     scale: float = 1.0
+    beta_35: FloatArray | None = None
+    update: str = "causal"
+
+    @property
+    def full_bandwidth(self) -> bool:
+        """Whether the rule gave what it wants (``sim.control_rate: auto``).
+
+        ``ω = ω_wanted``, no coupled scaling, and every β at its condition-(35) value (the
+        sampled-data bounds do not act).
+        """
+        beta_ok = self.beta_35 is None or bool(
+            np.all(self.beta >= self.beta_35 * (1.0 - 1e-9)))
+        return self.omega >= self.omega_wanted * (1.0 - 1e-12) and self.scale == 1.0 and beta_ok
 
 
 def inertia_along_reference(
@@ -185,6 +213,61 @@ def nyquist_gain(m: float, d: float, kv: float, kp: float, alpha: float, h: floa
     return float(alpha * x[0] + x[1])
 
 
+def learning_response(m: float, d: float, kv: float, kp: float, alpha: float, h: float,
+                      update: str = "causal", thetas: FloatArray = THETAS) -> NDArray[Any]:
+    """``w(θ)``: the update's correction of ``e = q̇ + α q`` per unit of feedforward.
+
+    The per-cycle gain of the update at frequency ``θ`` [rad/tick] is ``1 − β w(θ)``:
+    ``w = G(e^{jθ})`` for ``update: literal`` (grid point ``k`` learns from the error of
+    tick ``k``, which ``u(k)`` does not change through the hold) and ``w = e^{jθ} G``
+    for ``update: causal`` (it learns from tick ``k + 1``, the first error ``u(k)`` acts on),
+    ``G(z) = C (zI − Φ_cl)⁻¹ Γ`` the joint's closed loop of :func:`nyquist_gain`.
+
+    Returns:
+        ``w`` at ``thetas``, complex ``(len(thetas),)``.
+    """
+    from scipy.linalg import expm
+
+    aug = np.array([[0.0, 1.0, 0.0], [0.0, -d / m, 1.0 / m], [0.0, 0.0, 0.0]]) * h
+    e = expm(aug)
+    a = e[:2, :2] - np.outer(e[:2, 2], [kp, kv])
+    g1, g2 = e[:2, 2]
+    z = np.exp(1j * np.asarray(thetas, dtype=np.float64))
+    det = (z - a[0, 0]) * (z - a[1, 1]) - a[0, 1] * a[1, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):  # a pole on the circle: inf/nan
+        x1 = ((z - a[1, 1]) * g1 + a[0, 1] * g2) / det  # (zI − A)⁻¹ Γ by the 2×2 adjugate
+        x2 = (a[1, 0] * g1 + (z - a[0, 0]) * g2) / det
+    w = alpha * x1 + x2
+    return z * w if update == "causal" else w
+
+
+def sampled_beta_bound(m: float, d: float, kv: float, kp: float, alpha: float, h: float,
+                       update: str = "causal") -> float:
+    """Largest ``β`` [N·m·s/rad] whose update grows no mode by more than NYQUIST_GROWTH.
+
+    ``|1 − β w| ≤ 1 + g`` at each ``θ`` holds for ``β ≤ (Re w + √((Re w)² + |w|²((1+g)² −
+    1))) / |w|²``; the bound is the smallest over the frequencies (literal: the Nyquist
+    mode alone, ``0.01 / |G(−1)|`` when ``G(−1) < 0``).
+    """
+    if update == "literal":
+        g = nyquist_gain(m, d, kv, kp, alpha, h)
+        return float(NYQUIST_GROWTH / abs(g)) if g < 0.0 else 2.0 / max(g, 1e-300)
+    w = learning_response(m, d, kv, kp, alpha, h, update)
+    slack = (1.0 + NYQUIST_GROWTH) ** 2 - 1.0
+    mag2 = np.abs(w) ** 2
+    bound = (w.real + np.sqrt(w.real ** 2 + mag2 * slack)) / np.maximum(mag2, 1e-300)
+    return float(np.min(bound))
+
+
+def learning_growth(m: float, d: float, kv: float, kp: float, alpha: float, h: float,
+                    beta: float, update: str = "causal") -> float:
+    """Largest growth per cycle ``max_θ |1 − β w(θ)| − 1`` of the update (≤ 0: decays)."""
+    if update == "literal":
+        return nyquist_growth(nyquist_gain(m, d, kv, kp, alpha, h), beta)
+    w = learning_response(m, d, kv, kp, alpha, h, update)
+    return float(np.max(np.abs(1.0 - beta * w)) - 1.0)
+
+
 def nyquist_growth(g: float, beta: float) -> float:
     """Growth per cycle ``|1 − β G(−1)| − 1`` of the update's Nyquist mode (≤ 0: decays)."""
     return abs(1.0 - beta * g) - 1.0
@@ -209,7 +292,7 @@ def wanted_frequency(period: float, restitution: float) -> float:
 
 def derive_gains(
     inertia: InertiaAlongReference, dt: float, period: float, restitution: float,
-    scale: float = 1.0,
+    scale: float = 1.0, update: str = "causal",
 ) -> DerivedGains:
     """The gains of the rule (module docstring, ``docs/gains.md``).
 
@@ -220,6 +303,8 @@ def derive_gains(
         restitution: Coefficient of restitution ``e`` [-].
         scale: Factor ``≤ 1`` on every ``m_j`` (the coupled-loop guard of
             :func:`~impactpb.config.controller_gains.controller_gains`).
+        update: The sampled form of the update (33), ``"causal"`` or ``"literal"``
+            (``controller.update``).
 
     Returns:
         The derived gains.
@@ -242,11 +327,16 @@ def derive_gains(
     alpha = 0.5 * omega
     # the arm's damping adds to K_v in V's derivative (u_d of (34) carries D q̇_d)
     beta_35 = LEARNING_FRACTION * np.minimum(kv + inertia.damping, kp / alpha)
-    g = np.array([nyquist_gain(m[j], inertia.damping[j], kv[j], kp[j], alpha, dt)
-                  for j in range(inertia.n)])
-    # G(−1) < 0: the mode grows by β|G|; G(−1) > 0: it decays while β G < 2
-    beta_nyquist = np.where(g < 0.0, NYQUIST_GROWTH / np.abs(g), 2.0 / np.maximum(g, 1e-300))
-    beta = np.minimum(beta_35, beta_nyquist)
+    if update == "literal":  # the Nyquist mode on R_jj, as the rule always did
+        beta_sampled = np.array([sampled_beta_bound(m[j], inertia.damping[j], kv[j], kp[j],
+                                                    alpha, dt, update)
+                                 for j in range(inertia.n)])
+    else:  # every mode, on the smallest effective inertia, with a margin of 2
+        m_eff = scale * inertia.effective_min
+        beta_sampled = LEARNING_FRACTION * np.array([
+            sampled_beta_bound(m_eff[j], inertia.damping[j], kv[j], kp[j], alpha, dt, update)
+            for j in range(inertia.n)])
+    beta = np.minimum(beta_35, beta_sampled)
     return DerivedGains(kv=kv, kp=kp, alpha=float(alpha), beta=beta, omega=float(omega),
                         omega_wanted=float(omega_wanted), omega_cap=float(omega_cap),
-                        scale=float(scale))
+                        scale=float(scale), beta_35=beta_35, update=update)

@@ -192,6 +192,27 @@ def error_message(err: Mapping[str, Any]) -> str:
     return msg
 
 
+def _misspelled_required(errors: Sequence[Mapping[str, Any]]) -> Mapping[str, Any] | None:
+    """The unknown key that is a misspelling of a missing required sibling, if any.
+
+    ``kpp:`` for ``kp:`` or ``controler:`` for ``controller:`` gives two errors, the
+    required key missing and the unknown key; the unknown key's message is the useful one
+    (its did-you-mean and the line it was written on), so it is reported first.
+    """
+    missing: dict[tuple[Any, ...], list[str]] = {}
+    for e in errors:
+        loc = tuple(e.get("loc", ()))
+        if e.get("type") == "missing" and loc and isinstance(loc[-1], str):
+            missing.setdefault(loc[:-1], []).append(loc[-1])
+    for e in errors:
+        loc = tuple(e.get("loc", ()))
+        if e.get("type") != "extra_forbidden" or not loc or not isinstance(loc[-1], str):
+            continue
+        if difflib.get_close_matches(loc[-1], missing.get(loc[:-1], []), n=1):
+            return e
+    return None
+
+
 def schema_error(
     err: ValidationError, raw: Any, origins: Mapping[KeyPath, str]
 ) -> ConfigError:
@@ -206,7 +227,7 @@ def schema_error(
         The error, naming the field, with its origin and the count of further errors.
     """
     errors = err.errors(include_url=False)
-    first = errors[0]
+    first = _misspelled_required(errors) or errors[0]
     path = _display_path(first["loc"], raw)
     if first["type"] in ("union_tag_invalid", "union_tag_not_found"):
         path = (*path, "type")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Literal
 
 from pydantic import Field, field_validator, model_validator
@@ -80,8 +81,11 @@ class SimConfig(StrictModel):
     """Simulation settings: digital control at control_rate, RK4 substeps, event location."""
 
     duration: float = Field(gt=0, description="Simulated time [s].")
-    control_rate: float = Field(
-        default=1000.0, gt=0, description="Controller rate, zero-order hold [Hz]."
+    control_rate: float | Literal["auto"] = Field(
+        default=1000.0,
+        description="Controller rate, zero-order hold [Hz], > 0; or auto: the lowest rate "
+        "from 1 to 10 kHz at which the gain rule gives its full bandwidth (docs/gains.md), "
+        "picked when the experiment is built.",
     )
     substeps: int = Field(default=1, ge=1, description="RK4 steps per control tick [-].")
     threads: int | None = Field(
@@ -126,6 +130,28 @@ class SimConfig(StrictModel):
         "(metrics.json accuracy.ok = false and a warning line) or strict (the run fails). "
         "The estimate comes from step doubling on sampled steps and the energy balance.",
     )
+
+    @field_validator("control_rate", mode="before")
+    @classmethod
+    def _rate_or_auto(cls, v: object) -> object:
+        """A positive finite number or 'auto' (one message, not one per union member)."""
+        if v == "auto":
+            return v
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise ValueError(f"expected a number [Hz] or 'auto', got {v!r}")
+        if not math.isfinite(v):
+            raise ValueError(f"expected a finite number, got {v!r}")
+        if not v > 0:
+            raise ValueError(f"expected a value > 0.0, got {v!r}")
+        return float(v)
+
+    @property
+    def rate(self) -> float:
+        """``control_rate`` [Hz] once resolved (the build replaces 'auto' by the rate)."""
+        if self.control_rate == "auto":
+            raise ValueError("sim.control_rate: 'auto' is resolved when the experiment is "
+                             "built (Experiment.build)")
+        return float(self.control_rate)
 
     @model_validator(mode="after")
     def _arm_below_dip(self) -> SimConfig:

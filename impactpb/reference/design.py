@@ -3,7 +3,8 @@
 :func:`design_cubic_reference` follows Section II-E of the paper in the steps
 
 1. the impact posture ``q_r(0) = q_r(Td)`` (eq. (10)): IK from ``q_seed`` onto the impact
-   point, which must be on the surface (``|f| ≤ 1e-6`` m, eq. (11)), away from
+   point, which must be on the surface (``|f| ≤ 1e-5 × the arm's reach``, at least 1e-6 m,
+   eq. (11); :func:`contact_tolerance`) and is then projected onto it, away from
    singularities (:func:`impact_posture`);
 2. the pre-impact velocity ``q̇_r(Td) = J⁺ v_tip``, the least-norm joint velocity, which
    must reproduce the requested tip velocity (to 1e-6 m/s) and enter the surface
@@ -61,10 +62,21 @@ from impactpb.reference.phi_hat import PhiHatSpec, impact_map_at, phi_hat_estima
 from impactpb.reference.protocol import FloatArray
 from impactpb.reference.velocity_condition import velocity_condition_constant
 
-__all__ = ["ImpactVelocity", "design_cubic_reference", "impact_posture", "pre_impact_velocity"]
+__all__ = [
+    "ImpactVelocity",
+    "contact_tolerance",
+    "design_cubic_reference",
+    "impact_posture",
+    "pre_impact_velocity",
+]
 
-#: Largest |f| of an impact point accepted as "on the surface" [m].
+#: Smallest tolerance on |f| of an impact point accepted as "on the surface" [m].
 CONTACT_TOL = 1e-6
+#: The tolerance per metre of the arm's reach (``Robot.reach``): 10 µm on a 1 m arm [-].
+CONTACT_TOL_REL = 1e-5
+#: An impact point farther than this from the surface is projected onto it [m] (nearer:
+#: used as given, so that a design on the surface is reproduced bit for bit).
+PROJECT_TOL = 1e-12
 
 #: Largest tip-velocity error accepted for the least-norm joint velocity J⁺ v [m/s].
 VELOCITY_TOL = 1e-6
@@ -91,6 +103,18 @@ class ImpactVelocity:
     normal_speed: float
 
 
+def contact_tolerance(robot: Any) -> float:
+    """Largest ``|f|`` [m] of an impact point accepted as on the surface, scaled with the arm.
+
+    ``max(CONTACT_TOL, CONTACT_TOL_REL · reach)``: a point typed to six decimals, or copied
+    from a printout of the tip position, is a few µm off a curved surface; what counts as
+    "on it" is relative to the arm's size (the paper arm, 0.55 m: 5.5 µm; the UR10, 1.75 m:
+    17.5 µm).
+    """
+    reach = float(getattr(robot, "reach", 0.0))
+    return max(CONTACT_TOL, CONTACT_TOL_REL * reach)
+
+
 def impact_posture(
     robot: Any, surface: Any, point: FloatArray, q_seed: FloatArray, min_singular_value: float
 ) -> tuple[FloatArray, float]:
@@ -111,11 +135,16 @@ def impact_posture(
             posture is near a singularity.
     """
     f_point = float(surface.distance(point))
-    if abs(f_point) > CONTACT_TOL:
+    tol = contact_tolerance(robot)
+    if abs(f_point) > tol:
         raise ReferenceDesignError(
             f"impact point {point.tolist()} m is not on the surface: signed distance "
-            f"f = {f_point:.6g} m (|f| must be <= {CONTACT_TOL:g} m)"
+            f"f = {f_point:.6g} m (|f| must be <= {tol:.3g} m, {CONTACT_TOL_REL:g} × the "
+            f"arm's reach {float(getattr(robot, 'reach', 0.0)):.3g} m, at least "
+            f"{CONTACT_TOL:g} m)"
         )
+    if abs(f_point) > PROJECT_TOL:  # onto the surface: the impact map and simulator agree
+        point = point - f_point * np.asarray(surface.normal(point), dtype=np.float64)
     try:
         q_impact = np.asarray(robot.inverse_kinematics(point, q_seed), dtype=np.float64)
     except ImpactPBError as err:

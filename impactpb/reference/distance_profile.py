@@ -175,7 +175,9 @@ def check_inside_overrun(
         raise ReferenceDesignError(
             f"the reference does not stay inside the surface after Td: f = {f_in[k]:+.6g} m "
             f"at s = {s_in[k]:.6g} s (first at s = {s_in[bad[0]]:.6g} s); f must be < 0 for "
-            f"Td = {td:g} < s <= Td + Ts = {td + ts:g} s"
+            f"Td = {td:g} < s <= Td + Ts = {td + ts:g} s: shorten reference.overrun below "
+            f"{s_in[bad[0]] - td:.3g} s or lengthen reference.period (the cubic continued "
+            "past Td grows as (s - Td)^3 / Td^2)"
         )
     return s_in, f_in
 

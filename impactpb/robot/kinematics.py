@@ -40,6 +40,24 @@ class TipKinematics(RobotModel):
         placement = pin.updateFramePlacement(self._model, self._data, self._tip_frame_id)
         return np.array(placement.translation)
 
+    @property
+    def reach(self) -> float:
+        """The arm's length scale [m]: the sum of the link lengths from the first joint to the tip.
+
+        The distances between consecutive joint origins along the tip's chain plus the tip's
+        offset from its joint (from the model's placements, posture-free): an upper bound of
+        the tip's distance from the first joint, the scale of the arm's geometric tolerances
+        (:func:`impactpb.reference.design.contact_tolerance`).
+        """
+        model = self._model
+        frame = model.frames[self._tip_frame_id]
+        total = float(np.linalg.norm(frame.placement.translation))
+        joint = int(frame.parentJoint)
+        while joint > 0 and int(model.parents[joint]) > 0:
+            total += float(np.linalg.norm(model.jointPlacements[joint].translation))
+            joint = int(model.parents[joint])
+        return total
+
     def tip_jacobian(self, q: ArrayLike) -> FloatArray:
         """Tip Jacobian J(q) = ∂x/∂q: linear part, LOCAL_WORLD_ALIGNED.
 

@@ -18,10 +18,14 @@ only then is the Pinocchio model built from the (possibly converted) XML. Rules 
 - ``<dynamics damping>`` is read into ``model.damping`` (the default of ``Robot.damping``);
   ``<dynamics friction>`` (Coulomb) is read into ``model.friction`` (``Robot.urdf_friction``)
   but not modelled. URDF has no armature: ``model.armature`` is zero.
+- A mesh file that cannot be found (``package://`` resolved against the package dirs) leaves
+  ``visual_model`` None and a :class:`UserWarning` naming the file and every package dir
+  searched (the scene would otherwise silently draw the arm as a skeleton of spheres).
 """
 
 from __future__ import annotations
 
+import warnings
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -131,7 +135,7 @@ def load_urdf(
     _make_unlimited(model, unlimited)
     dirs = _package_dirs(urdf_path, package_dirs)
     if visual:
-        visual_model, visual_error = _build_visual(model, xml, dirs)
+        visual_model, visual_error = _build_visual(model, xml, dirs, urdf_path, root)
     else:
         visual_model, visual_error = None, "visual geometry not requested"
     model, visual_model, locked = lock_joints(urdf_path, model, visual_model, locked_joints)
@@ -200,6 +204,40 @@ def _absolutise_mesh_paths(root: ET.Element, folder: Path) -> None:
         mesh.set("filename", str((folder / filename).resolve()))
 
 
+def _mesh_found(filename: str, dirs: Sequence[str]) -> bool:
+    """Whether a (absolutised) mesh file name resolves to an existing file."""
+    if filename.startswith("package://"):
+        rest = filename[len("package://"):]
+        return any((Path(d) / rest).is_file() for d in dirs)
+    if filename.startswith("file://"):
+        filename = filename[len("file://"):]
+    return "://" in filename or Path(filename).is_file()  # other schemes: not checked
+
+
+def missing_meshes(root: ET.Element, dirs: Sequence[str]) -> list[str]:
+    """The mesh file names of the (absolutised) URDF that no package dir resolves, in order.
+
+    ``package://<pkg>/<path>`` is looked up as ``<dir>/<pkg>/<path>`` in each package dir
+    (as Pinocchio does); a plain path must exist.
+    """
+    out: list[str] = []
+    for mesh in root.iter("mesh"):
+        filename = str(mesh.get("filename") or "")
+        if filename and filename not in out and not _mesh_found(filename, dirs):
+            out.append(filename)
+    return out
+
+
+def mesh_warning(path: Path, missing: Sequence[str], dirs: Sequence[str]) -> str:
+    """The warning for missing mesh files: the first files, the count and the dirs searched."""
+    shown = ", ".join(missing[:3]) + (f" (and {len(missing) - 3} more)" if len(missing) > 3
+                                      else "")
+    searched = ", ".join(dirs) if dirs else "none"
+    return (f"{path.name}: mesh file {shown} not found; package dirs searched: {searched} "
+            "(robot.package_dirs); the arm has no visual geometry and the 3D scene draws "
+            "it as a skeleton of spheres")
+
+
 # --------------------------------------------------------------------------------------------
 # Building the Pinocchio models
 # --------------------------------------------------------------------------------------------
@@ -222,13 +260,20 @@ def _make_unlimited(model: pin.Model, joint_names: Sequence[str]) -> None:
 
 
 def _build_visual(
-    model: pin.Model, xml: str, package_dirs: Sequence[str]
+    model: pin.Model, xml: str, package_dirs: Sequence[str], path: Path, root: ET.Element
 ) -> tuple[pin.GeometryModel | None, str | None]:
-    """The visual geometry and None, or None and why it could not be built (a mesh missing)."""
+    """The visual geometry and None, or None and why it could not be built (a mesh missing).
+
+    A missing mesh file also warns (:func:`mesh_warning`: the file and the dirs searched).
+    """
+    missing = missing_meshes(root, package_dirs)
+    if missing:
+        message = mesh_warning(path, missing, package_dirs)
+        warnings.warn(message, UserWarning, stacklevel=4)
     try:
         visual_model = pin.buildGeomFromUrdfString(
             model, xml, pin.GeometryType.VISUAL, package_dirs=list(package_dirs)
         )
     except (ValueError, RuntimeError, OSError) as err:
-        return None, str(err)
+        return None, message if missing else str(err)
     return visual_model, None

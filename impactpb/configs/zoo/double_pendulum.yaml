@@ -1,7 +1,9 @@
 # Arm zoo: the example-robot-data arm 'double_pendulum' strikes a table (normal up) once per second under
 # the repetitive controller (32)-(33), with nothing tuned by hand:
 # - gains: auto: kv, kp, alpha and a per-joint beta derived from the arm's inertia along the
-#   reference, the 1 kHz control period and the restitution (docs/gains.md);
+#   reference, the control period and the restitution (docs/gains.md);
+# - sim.control_rate: auto: the lowest rate (1 to 10 kHz) at which that rule gets its full
+#   bandwidth (docs/gains.md);
 # - robot.damping omitted: the URDF's <dynamics damping> as written;
 # - q_seed: a posture chosen by a seeded random search inside the joint limits for a
 #   well-conditioned tip Jacobian and weak inertia coupling; the surface passes through the
@@ -30,4 +32,4 @@ controller: {type: repetitive, gains: auto}
 initial:
   dq: [-0.05, 0.05]
   ddq: [0.0, 0.0]
-sim: {duration: 15.0, control_rate: 1000, substeps: 1}
+sim: {duration: 15.0, control_rate: auto, substeps: 1}
