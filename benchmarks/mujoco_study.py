@@ -7,7 +7,9 @@ tick): impacts, the effective restitution per impact (median, and its range), ma
 the last 5 s and per cycle, the mean cycle time, and the cost in µs per step of each plant
 in the same process. Writes the table (markdown) and a figure overlaying max |Δq| per cycle.
 
-Usage: ``python benchmarks/mujoco_study.py [--duration 20] [--substeps 8] [--out DIR]``
+Usage: ``python benchmarks/mujoco_study.py [--duration 20] [--substeps 8] [--out DIR]
+[--configs panda_strike_sphere ...] [--set controller.filter=none ...]`` (``--set``: config
+overrides applied to every config run).
 """
 
 from __future__ import annotations
@@ -52,11 +54,12 @@ def row(name: str, engine: str, contact: float | None, traj: Any, wall: float) -
     }
 
 
-def study(duration: float, substeps: int) -> list[dict[str, Any]]:
-    """Every config on both plants; returns the rows."""
+def study(duration: float, substeps: int, configs: tuple[str, ...] = CONFIGS,
+          overrides: tuple[str, ...] = ()) -> list[dict[str, Any]]:
+    """Every config (with ``overrides``) on both plants; returns the rows."""
     rows = []
-    for name in CONFIGS:
-        built = ipb.load_experiment(name).build()
+    for name in configs:
+        built = ipb.load_experiment(name, list(overrides)).build()
         settings = dataclasses.replace(built.settings, duration=duration, substeps=substeps)
         args = (built.plant, built.controller, built.reference, built.initial, settings)
         start = time.perf_counter()
@@ -92,8 +95,9 @@ def figure(rows: list[dict[str, Any]], path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, len(CONFIGS), figsize=(5 * len(CONFIGS), 3.6))
-    for ax, name in zip(axes, CONFIGS):
+    names = list(dict.fromkeys(r["config"] for r in rows))
+    fig, axes = plt.subplots(1, len(names), figsize=(5 * len(names), 3.6), squeeze=False)
+    for ax, name in zip(axes[0], names):
         for r in (r for r in rows if r["config"] == name):
             label = "impactpb (rigid)" if r["contact_ms"] is None else (
                 f"MuJoCo {r['contact_ms']:g} ms")
@@ -112,8 +116,11 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=20.0)
     parser.add_argument("--substeps", type=int, default=8)
     parser.add_argument("--out", type=Path, default=Path("docs"))
+    parser.add_argument("--configs", nargs="+", default=list(CONFIGS))
+    parser.add_argument("--set", action="append", default=[], dest="overrides",
+                        metavar="KEY=VALUE")
     args = parser.parse_args()
-    rows = study(args.duration, args.substeps)
+    rows = study(args.duration, args.substeps, tuple(args.configs), tuple(args.overrides))
     print(table(rows))
     args.out.mkdir(parents=True, exist_ok=True)
     figure(rows, args.out / "mujoco_study.png")

@@ -3,11 +3,14 @@
 Runs every config of ``configs/studies/`` (cases a–h) for the repetitive controller (32)-(33)
 and the PD (20) (a ``*_pd`` config is PD-only, its repetitive twin repetitive-only), and
 prints the studies table (max |Δq| per cycle, over the last 5 s, impacts, cycles outside
-(19)); writes the numbers to ``OUT/results.json`` and the figures
-``FIGURES/study_convergence.png`` and ``FIGURES/study_adaptive_phi.png``.
+(19)); writes the numbers to ``OUT/results.json`` (also per case: the impact times, max |τ|
+per cycle and over the last 5 s, the fraction of the last 5 s's ticks at a torque limit, the
+learned feedforward's peak at the end, ê and the error of Φ̂ per cycle) and the figures
+``FIGURES/study_convergence.png`` and ``FIGURES/study_adaptive_phi.png``. ``--duration``
+runs every case longer than its config's 20 s.
 
     .venv/bin/python scripts/study_perturbations.py [--out runs/studies]
-        [--figures docs/images] [--only c_adaptive_e02 ...]
+        [--figures docs/images] [--only c_adaptive_e02 ...] [--duration 600]
 """
 
 from __future__ import annotations
@@ -30,16 +33,45 @@ STUDIES = ROOT / "configs" / "studies"
 PD = "controller={type: pd, kv: [5.0, 2.0], kp: [25.0, 4.0]}"
 
 
-def _per_cycle(traj: Any) -> list[float]:
-    """Max |Δq| [rad] over each cycle (between consecutive impacts, the last to the end)."""
+def _per_cycle(traj: Any, signal: Any = None) -> list[float]:
+    """Max over each cycle (between consecutive impacts, the last to the end) of ``signal``.
+
+    ``signal`` ``(T,)``: max |Δq| [rad] over the joints when None (e.g. max |τ| [N·m]).
+    """
     t = np.asarray(traj.t)
-    dq = np.abs(np.asarray(traj.q) - np.asarray(traj.q_d)).max(axis=1)
+    if signal is None:
+        signal = np.abs(np.asarray(traj.q) - np.asarray(traj.q_d)).max(axis=1)
     edges = [0.0, *[float(x) for x in traj.impact_t], float(t[-1])]
     out = []
     for lo, hi in zip(edges[:-1], edges[1:], strict=True):
         m = (t >= lo) & (t <= hi)
         if hi - lo > 0.5 and m.any():  # whole cycles (bounces within a cycle merge into it)
-            out.append(float(np.nanmax(dq[m])))
+            out.append(float(np.nanmax(signal[m])))
+    return out
+
+
+def _torques(built: Any, traj: Any) -> dict[str, Any]:
+    """Torque figures of a run (max |τ|, saturation, the learned feedforward's peak).
+
+    Max |τ| [N·m] per cycle and over the last 5 s per joint, the fraction of the last 5 s's
+    control ticks at a plant torque limit, and the peak |u| [N·m] per joint of the repetitive
+    controller's learned feedforward (33) at the end of the run.
+    """
+    t = np.asarray(traj.t)
+    tau = np.abs(np.asarray(traj.tau))
+    late = t >= t[-1] - 5.0
+    out: dict[str, Any] = {
+        "peak_tau": tau[late].max(axis=0).tolist(),
+        "per_cycle_tau": _per_cycle(traj, tau.max(axis=1)),
+    }
+    pert = built.plant.perturbations
+    if pert is not None and pert.torque_limit is not None:
+        ticks = late & (np.asarray(traj.kind) == 0)
+        at_limit = np.isclose(tau, pert.torque_limit, rtol=0.0, atol=1e-9).any(axis=1)
+        out["saturated_last5"] = float(at_limit[ticks].mean())
+    memory = getattr(built.controller, "memory", None)
+    if memory is not None:
+        out["feedforward_peak"] = np.abs(np.asarray(memory)).max(axis=(0, 1)).tolist()
     return out
 
 
@@ -57,9 +89,12 @@ def _estimates(built: Any, phi_exact: Any) -> dict[str, list[float]] | None:
     }
 
 
-def run_case(path: Path, controller: str, phi_exact: Any) -> dict[str, Any]:
-    """One study run; a failure is reported, not raised."""
+def run_case(path: Path, controller: str, phi_exact: Any,
+             duration: float | None = None) -> dict[str, Any]:
+    """One study run (``duration`` [s]: instead of the config's); a failure is reported."""
     sets = [PD] if controller == "pd" and "_pd" not in path.stem else []
+    if duration is not None:
+        sets.append(f"sim.duration={duration}")
     built: Any = ipb.load_experiment(path, sets).build()
     traj: Any
     row: dict[str, Any] = {"case": path.stem, "controller": controller, "status": "ok"}
@@ -78,8 +113,9 @@ def run_case(path: Path, controller: str, phi_exact: Any) -> dict[str, Any]:
         last5=float(np.nanmax(dq[t >= t[-1] - 5.0])),
         impacts=len(traj.impact_t),
         outside19=int(np.sum(~((cycles > td - ts) & (cycles < td + ts)))),
+        impact_t=[float(x) for x in traj.impact_t],
         per_cycle=_per_cycle(traj),
-        peak_tau=np.abs(np.asarray(traj.tau)[t >= t[-1] - 5.0]).max(axis=0).tolist(),
+        **_torques(built, traj),
     )
     est = _estimates(built, phi_exact)
     if est is not None:
@@ -179,15 +215,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=ROOT / "runs" / "studies")
     parser.add_argument("--figures", type=Path, default=None)
     parser.add_argument("--only", nargs="*", default=None)
+    parser.add_argument("--duration", type=float, default=None, help="s, instead of 20 s")
     args = parser.parse_args(argv)
     design: Any = ipb.load_experiment(STUDIES / "a_exact.yaml").build().design
     phi_exact = design.phi
     rows = []
     for path, ctrl in _cases(args.only):
-        rows.append(run_case(path, ctrl, phi_exact))
+        rows.append(run_case(path, ctrl, phi_exact, args.duration))
         r = rows[-1]
-        print(f"{r['case']:>18} {ctrl:>10}: last 5 s {r.get('last5', float('nan')):.4f} rad, "
-              f"{r['status']}", flush=True)
+        extra = "".join(f", {key} {np.round(r[key], 4).tolist()}" for key in
+                        ("peak_tau", "feedforward_peak", "saturated_last5") if key in r)
+        print(f"{r['case']:>18} {ctrl:>10}: last 5 s {r.get('last5', float('nan')):.4f} rad"
+              f"{extra}, {r['status']}", flush=True)
     print(table(rows))
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "results.json").write_text(json.dumps(rows, indent=1))

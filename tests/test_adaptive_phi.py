@@ -129,8 +129,31 @@ def _last5(traj: Any) -> float:
     return float(dq[t >= t[-1] - 5.0].max())
 
 
+def _late_torque(traj: Any) -> tuple[float, float]:
+    """Joint 1's max |τ| over the last 5 s [N·m], and how long after an impact it falls [s]."""
+    t = np.asarray(traj.t)
+    late = np.where(t >= t[-1] - 5.0)[0]
+    k = late[np.argmax(np.abs(np.asarray(traj.tau)[late, 0]))]
+    impacts = np.asarray(traj.impact_t)
+    return float(abs(traj.tau[k, 0])), float(t[k] - impacts[impacts <= t[k]].max())
+
+
+def _last_cycle(traj: Any) -> float:
+    """Max |Δq| [rad] between the last two impacts."""
+    t, impacts = np.asarray(traj.t), np.asarray(traj.impact_t)
+    dq = np.abs(traj.q - traj.q_d).max(axis=1)
+    return float(dq[(t >= impacts[-2]) & (t < impacts[-1])].max())
+
+
 def test_paper_target_adaptive_phi_from_a_wrong_restitution_guess() -> None:
-    """Guess e = 0.2, plant e = 0.5, 20 s: within 1.1x of the exact Φ̂, ê within 0.02."""
+    """Guess e = 0.2, plant e = 0.5, 20 s: within 1.1x of the exact Φ̂, ê within 0.02.
+
+    The causal learning update (33) brings the wrong fixed Φ̂ of e = 0.2 to about the exact
+    run's error within 20 s too (0.0048 rad), by learning a torque spike that cancels the wrong
+    restart velocity after every impact (joint 1: 17.2 N·m against 3.6 exact, 3.8 adaptive),
+    and its error levels off (0.0040 rad in cycle 19 against 0.0033 adaptive): what the
+    adaptive Φ̂ spares is that spike and that floor.
+    """
     exact = ipb.load_experiment("paper_2link").run()
     b = ipb.load_experiment("paper_2link", ["impact.restitution=0.2", "plant.restitution=0.5",
                                             "reference.phi_hat=adaptive"]).build()
@@ -143,7 +166,11 @@ def test_paper_target_adaptive_phi_from_a_wrong_restitution_guess() -> None:
     assert _last5(traj) <= 1.1 * _last5(exact)
     fixed = ipb.load_experiment("paper_2link", ["impact.restitution=0.2",
                                                 "plant.restitution=0.5"]).run()
-    assert _last5(traj) < _last5(fixed)
+    (tau_exact, _), (tau_adaptive, _) = _late_torque(exact), _late_torque(traj)
+    tau_fixed, after_impact = _late_torque(fixed)
+    assert tau_adaptive <= 1.1 * tau_exact
+    assert tau_fixed >= 3.0 * tau_exact and after_impact < 0.01  # the restart spike
+    assert _last_cycle(traj) < 0.9 * _last_cycle(fixed)
 
 
 def test_cubic_reference_is_untouched_by_a_fixed_phi_hat() -> None:

@@ -1,5 +1,5 @@
 # Study of issue 16, case (f) torque limit at 2x the steady peak |tau| of the exact run (repetitive:
-# max over t >= 15 s = [3.248, 16.467] N m).
+# max over t >= 15 s = [3.614, 7.602] N m, default causal learning update).
 # The paper_2link experiment otherwise; scripts/study_perturbations.py runs it for the
 # repetitive controller and (--set controller.type=pd) the PD.
 name: study_f_torque_2x
@@ -37,4 +37,4 @@ initial:
   ddq: [3.141592653589793, 6.283185307179586]
 sim: {duration: 20.0, control_rate: 1000, substeps: 1}   # choice: 1 kHz digital control, RK4
 plant:                                     # the simulated plant only
-  torque_limit: [6.495, 32.933]   # N m
+  torque_limit: [7.228, 15.205]   # N m
