@@ -393,3 +393,21 @@ def test_robot_from_a_model_built_in_code_with_default_limits() -> None:
     assert model.upperPositionLimit[0] > 1e300  # Pinocchio's ±DBL_MAX default
     robot = Robot(model, "tip", gravity=(0, 0, 0))
     np.testing.assert_allclose(robot.tip_position(np.array([np.pi / 2])), [0, 0.5, 0], atol=1e-15)
+
+
+def test_one_joint_arm_keeps_the_jacobian_shape() -> None:
+    """n = 1: J is (3, 1) and a batch (B, 3, 1), not eigenpy's 1-D column (a bug once)."""
+    import impactpb
+
+    path = Path(impactpb.__file__).parent / "robots" / "pendulum_1link.urdf"
+    robot = Robot.from_urdf(path, "tip")
+    assert robot.n == 1
+    q = np.array([0.3])
+    jac = robot.tip_jacobian(q)
+    assert jac.shape == (3, 1)
+    assert robot.tip_jacobian(np.array([[0.3], [0.5]])).shape == (2, 3, 1)
+    h = 1e-6  # the column is ∂x/∂q by central differences
+    fd = (robot.tip_position(q + h) - robot.tip_position(q - h)) / (2 * h)
+    np.testing.assert_allclose(jac[:, 0], fd, atol=1e-8)
+    np.testing.assert_allclose(robot.tip_velocity(q, np.array([2.0])), 2.0 * jac[:, 0],
+                               rtol=1e-12)

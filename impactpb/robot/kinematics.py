@@ -76,7 +76,8 @@ class TipKinematics(RobotModel):
         jac = pin.computeFrameJacobian(
             self._model, self._data, q, self._tip_frame_id, pin.LOCAL_WORLD_ALIGNED
         )
-        return np.array(jac[:3])
+        # reshape: eigenpy returns a one-column matrix (n = 1) as a 1-D vector
+        return np.array(jac, dtype=np.float64).reshape(6, self._n)[:3]
 
     def tip_velocity(self, q: ArrayLike, v: ArrayLike) -> FloatArray:
         """Tip velocity ẋ = J(q) q̇ in the world frame.
