@@ -29,7 +29,6 @@ from impactpb.sim.hermite import (
     hermite_critical_points,
     hermite_lower_bound,
     hermite_third,
-    hermite_value,
 )
 from impactpb.sim.roots import brent_root, grid_spacing, snap_root
 from impactpb.surfaces import Plane
@@ -53,8 +52,6 @@ def test_hermite_interpolates_end_values_and_slopes(
     assert p(h) == pytest.approx(f1, abs=1e-12 * scale)
     assert dp(0.0) == pytest.approx(fd0, abs=1e-12 * scale / h)
     assert dp(h) == pytest.approx(fd1, abs=1e-12 * scale / h)
-    for tau in (0.1 * h, 0.5 * h, 0.9 * h):
-        assert hermite_value(f0, fd0, f1, fd1, h, tau) == pytest.approx(p(tau), abs=1e-12 * scale)
 
 
 @given(f0=finite, fd0=finite, f1=finite, fd1=finite, h=st.floats(1e-4, 1.0))

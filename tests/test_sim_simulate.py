@@ -271,6 +271,9 @@ def test_divergence_raises_with_the_partial_trajectory(arm: Robot) -> None:
     assert np.isfinite(traj.q).all()
     speed = np.abs(traj.v).max(axis=1)
     assert speed[-1] <= 100.0 and speed.max() > 50.0
+    # the message names the fastest joint by its name in the model, not by its index
+    fastest = arm.joint_names[int(np.argmax(np.abs(traj.v[-1])))]
+    assert f"divergence: joint '{fastest}' speed" in err.cause
 
 
 def test_initial_speed_beyond_the_bound_fails_at_once(arm: Robot) -> None:

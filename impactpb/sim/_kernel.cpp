@@ -14,14 +14,9 @@
 //   c = E(h/2) a + (h/2) Φ1(h/2) (2 N(b) − N(y))
 //   y ← E(h) y + h [(Φ1 − 3Φ2 + 4Φ3) N(y) + 2 (Φ2 − 2Φ3) (N(a) + N(b)) + (4Φ3 − Φ2) N(c)],
 //
-// E(t) = exp(tA), Φk(t) = φk(tA), Φk = φk(hA). The stiff linear part −M⁻¹ D q̇ is integrated
-// exactly, so the step is stable for any h·d/M (xArm7's URDF damping gives h·d/M ≈ 14 at
-// 1 kHz, where RK4 on −D q̇ diverges); it is exact for constant forcing, so the quasi-static
-// drift of a heavily damped joint (q̇ ≈ a/λ: forcing acceleration a, decay rate λ of its mode)
-// comes out right (a Strang splitting of the damping gets it wrong by z / (2 sinh(z/2)),
-// z = hλ); and it is fourth order for mild damping. The matrix functions are cheap in the modal coordinates of L0 (see modes()).
-// Both schemes take 4 ABA calls per step; ETDRK4 adds one CRBA, a Cholesky factorisation
-// and a symmetric eigen-decomposition of n × n.
+// E(t) = exp(tA), Φk(t) = φk(tA), Φk = φk(hA), cheap in the modal coordinates of L0
+// (modes()). Why this scheme (stable for any h·d/M, exact for constant forcing, fourth order
+// for mild damping): impactpb/sim/kernel.py.
 //
 // Arrays are C-contiguous float64 (B, n) numpy arrays, checked here; the GIL is released
 // during the computation and the rows are shared by OpenMP threads, each with its own
@@ -48,6 +43,7 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace nb = nanobind;
@@ -121,11 +117,28 @@ void phi_functions(double z, double* phi) {
 }
 
 
+// ValueError "damping: expected shape (n,) = (6,), got (5,)" unless a is (size,).
 template <class A>
-void check_vector(const char* name, const A& a, size_t size) {
+void check_vector(const char* name, const A& a, size_t size, const char* what = "") {
   if (a.ndim() == 1 && a.shape(0) == size) return;
-  throw nb::value_error((std::string(name) + ": expected shape (" + std::to_string(size) +
-                         ",), got " + shape_str(a)).c_str());
+  throw nb::value_error((std::string(name) + ": expected shape " + what + "(" +
+                         std::to_string(size) + ",), got " + shape_str(a)).c_str());
+}
+
+// max(m, |x_i|) over the n values x, NaN-sticky: a NaN in x or in m gives NaN.
+double max_abs(const double* x, int n, double m) {
+  for (int i = 0; i < n; ++i) {
+    const double a = std::abs(x[i]);
+    if (!(a <= m) && !std::isnan(m)) m = a;
+  }
+  return m;
+}
+
+// ValueError unless no two of the arrays share memory.
+template <class A, size_t N>
+void check_all_disjoint(const std::array<const char*, N>& names, const std::array<const A*, N>& a) {
+  for (size_t i = 0; i < N; ++i)
+    for (size_t j = i + 1; j < N; ++j) check_disjoint(names[j], *a[j], names[i], *a[i]);
 }
 
 Vec to_vec(const char* name, const In& a, size_t size) {
@@ -330,9 +343,7 @@ class Kernel {
                              std::to_string(model_.nframes) + ", got " +
                              std::to_string(tip_frame)).c_str());
     frame_ = static_cast<pinocchio::FrameIndex>(tip_frame);
-    if (damping.ndim() != 1 || damping.shape(0) != static_cast<size_t>(n_))
-      throw nb::value_error(("damping: expected shape (n,) = (" + std::to_string(n_) +
-                             ",), got " + shape_str(damping)).c_str());
+    check_vector("damping", damping, n_, "(n,) = ");
     d_ = Vec(n_);
     for (int i = 0; i < n_; ++i) {
       const double d = damping.data()[i];
@@ -353,17 +364,14 @@ class Kernel {
     check_shape("q1", q1, B, n_, "(B, n)");
     check_shape("v1", v1, B, n_, "(B, n)");
     check_shape("tip", tip, B, 6, "(B, 6)");
-    auto disjoint = [&](const char* name, const Out& out) {  // outputs never alias
-      check_disjoint(name, out, "q0", q0);
-      check_disjoint(name, out, "v0", v0);
-      check_disjoint(name, out, "tau", tau);
-    };
-    disjoint("q1", q1);
-    disjoint("v1", v1);
-    disjoint("tip", tip);
-    check_disjoint("q1", q1, "v1", v1);
-    check_disjoint("tip", tip, "q1", q1);
-    check_disjoint("tip", tip, "v1", v1);
+    const std::array<std::pair<const char*, const Out*>, 3> outs{
+        {{"q1", &q1}, {"v1", &v1}, {"tip", &tip}}};
+    for (const auto& [name, out] : outs) {  // outputs never alias an input, nor each other
+      check_disjoint(name, *out, "q0", q0);
+      check_disjoint(name, *out, "v0", v0);
+      check_disjoint(name, *out, "tau", tau);
+    }
+    check_all_disjoint<Out, 3>({"v1", "q1", "tip"}, {&v1, &q1, &tip});
     finite("h", h);
     if (threads < 1)
       throw nb::value_error(("threads: expected >= 1, got " + std::to_string(threads)).c_str());
@@ -378,10 +386,7 @@ class Kernel {
                  q1.data() + b * n_, v1.data() + b * n_);
         tip_row(ws, q1.data() + b * n_, v1.data() + b * n_, tip.data() + b * 6);
         double& m = vmax[kStride * static_cast<size_t>(tid)];
-        for (int i = 0; i < n_; ++i) {  // NaN-sticky max |v1|
-          const double a = std::abs(v1.data()[b * n_ + i]);
-          if (!(a <= m) && !std::isnan(m)) m = a;
-        }
+        m = max_abs(v1.data() + b * n_, n_, m);
       });
     }
     double m = 0.0;
@@ -404,12 +409,8 @@ class Kernel {
     check_shape("v1", v1, 1, n_, "(1, n)");
     check_shape("tau", tau, 1, n_, "(1, n)");
     check_shape("tip", tip, 1, 6, "(1, 6)");
-    {  // no two of the arrays written share memory
-      const Out* arrays[] = {&q, &v, &q1, &v1, &tip, &tau};
-      const char* names[] = {"q", "v", "q1", "v1", "tip", "tau"};
-      for (int i = 0; i < 6; ++i)
-        for (int j = i + 1; j < 6; ++j) check_disjoint(names[j], *arrays[j], names[i], *arrays[i]);
-    }
+    check_all_disjoint<Out, 6>({"q", "v", "q1", "v1", "tip", "tau"},
+                               {&q, &v, &q1, &v1, &tip, &tau});
     if (k0 < 0 || k_end > p.ticks || k0 > k_end)
       throw nb::value_error("expected 0 <= k0 <= k_end <= ticks");
     const long logged = (k_end - 1) / p.log_every - (k0 - 1) / p.log_every +
@@ -452,11 +453,7 @@ class Kernel {
         tip_row(ws, qn, vn, x);
         double f1, fd1;
         p.gap(x, f1, fd1);
-        double vm = 0.0;  // NaN-sticky max |v1|, as step()
-        for (int i = 0; i < n_; ++i) {
-          const double a = std::abs(vn[i]);
-          if (!(a <= vm) && !std::isnan(vm)) vm = a;
-        }
+        const double vm = max_abs(vn, n_, 0.0);  // as step()
         // hermite_lower_bound(f, ḟ, f1, ḟ1, h) <= dip_margin(third1, third, h, dip_margin)
         // (NaN: no dip), impactpb/sim/hermite.py
         const double third1 = (2.0 * (f - f1) + h * (fd + fd1)) / (h * h * h);

@@ -20,6 +20,9 @@ third derivative of this step alone sets the scale, ``f⁗ ≈ |p‴_k| / h``. T
 control ticks only make the estimate larger (a wider margin costs a search, never an
 event). The searches this triggers sample the true path, so a dip of any depth whose
 interpolant comes within the margin is found.
+
+Every function takes the step's end values: ``f0``, ``f1`` the signed distance at its start
+and end [m], ``fd0``, ``fd1`` its rate there [m/s], ``h`` the step length [s] (> 0).
 """
 
 from __future__ import annotations
@@ -31,13 +34,11 @@ import numpy as np
 
 __all__ = [
     "DIP_SAFETY",
-    "HERMITE_H1_MAX",
     "dip_margin",
     "hermite_coefficients",
     "hermite_critical_points",
     "hermite_lower_bound",
     "hermite_third",
-    "hermite_value",
 ]
 
 #: Largest value of the Hermite basis functions h10 = u(1-u)^2 and -h11 = u^2(1-u) on [0, 1].
@@ -49,21 +50,10 @@ DIP_SAFETY = 4.0
 def hermite_coefficients(
     f0: float, fd0: float, f1: float, fd1: float, h: float
 ) -> tuple[float, float, float, float]:
-    """Coefficients of the cubic Hermite interpolant of f on a step.
+    """Coefficients ``(a, b, c, d)`` [m] of the cubic Hermite interpolant of f on a step.
 
-    With ``u = tau / h`` in ``[0, 1]`` the interpolant is
-    ``p(u) = a u^3 + b u^2 + c u + d`` with ``p(0) = f0``, ``p(1) = f1``,
-    ``p'(0) = h fd0``, ``p'(1) = h fd1``.
-
-    Args:
-        f0: Signed distance at the step start [m].
-        fd0: Its rate at the step start [m/s].
-        f1: Signed distance at the step end [m].
-        fd1: Its rate at the step end [m/s].
-        h: Step length [s], > 0.
-
-    Returns:
-        ``(a, b, c, d)`` [m].
+    With ``u = tau / h`` in ``[0, 1]`` the interpolant is ``p(u) = a u^3 + b u^2 + c u + d``
+    with ``p(0) = f0``, ``p(1) = f1``, ``p'(0) = h fd0``, ``p'(1) = h fd1``.
     """
     m0 = h * fd0
     m1 = h * fd1
@@ -72,36 +62,10 @@ def hermite_coefficients(
     return a, b, m0, f0
 
 
-def hermite_value(f0: float, fd0: float, f1: float, fd1: float, h: float, tau: float) -> float:
-    """Value of the cubic Hermite interpolant of f at ``tau`` in ``[0, h]``.
-
-    Args:
-        f0: Signed distance at the step start [m].
-        fd0: Its rate at the step start [m/s].
-        f1: Signed distance at the step end [m].
-        fd1: Its rate at the step end [m/s].
-        h: Step length [s], > 0.
-        tau: Time from the step start [s].
-
-    Returns:
-        The interpolated signed distance [m].
-    """
-    a, b, c, d = hermite_coefficients(f0, fd0, f1, fd1, h)
-    u = tau / h
-    return ((a * u + b) * u + c) * u + d
-
-
 def hermite_critical_points(
     f0: float, fd0: float, f1: float, fd1: float, h: float
 ) -> list[tuple[float, float, bool]]:
     """Interior critical points of the cubic Hermite interpolant of f.
-
-    Args:
-        f0: Signed distance at the step start [m].
-        fd0: Its rate at the step start [m/s].
-        f1: Signed distance at the step end [m].
-        fd1: Its rate at the step end [m/s].
-        h: Step length [s], > 0.
 
     Returns:
         Sorted list of ``(tau [s], p(tau) [m], is_minimum)`` for the zeros of
@@ -134,22 +98,12 @@ def _quadratic_roots(qa: float, qb: float, qc: float) -> list[float]:
 
 
 def hermite_lower_bound(f0: Any, fd0: Any, f1: Any, fd1: Any, h: float) -> Any:
-    """A cheap lower bound of the cubic Hermite interpolant of f on the step.
+    """A cheap lower bound [m] of the cubic Hermite interpolant of f on the step.
 
     Uses ``0 <= h00, h01 <= 1`` with ``h00 + h01 = 1`` and ``0 <= h10, -h11 <= 4/27``:
     ``p >= min(f0, f1) - 4/27 (max(-h fd0, 0) + max(h fd1, 0))``. When the bound is
     above the dip margin, the step cannot hold a dip and no further work is needed.
-    Elementwise: floats or (B,) arrays of a batch.
-
-    Args:
-        f0: Signed distance at the step start [m].
-        fd0: Its rate at the step start [m/s].
-        f1: Signed distance at the step end [m].
-        fd1: Its rate at the step end [m/s].
-        h: Step length [s], > 0.
-
-    Returns:
-        The lower bound [m] (NaN where an input is NaN).
+    Elementwise: floats or (B,) arrays of a batch (NaN where an input is NaN).
     """
     slope = np.maximum(-h * np.asarray(fd0), 0.0) + np.maximum(h * np.asarray(fd1), 0.0)
     return np.minimum(f0, f1) - HERMITE_H1_MAX * slope
@@ -159,13 +113,6 @@ def hermite_third(f0: Any, fd0: Any, f1: Any, fd1: Any, h: float) -> Any:
     """One sixth of the interpolant's constant third derivative, ``p‴ / 6 = a / h³`` [m/s³].
 
     Elementwise: floats or (B,) arrays of a batch.
-
-    Args:
-        f0: Signed distance at the step start [m].
-        fd0: Its rate at the step start [m/s].
-        f1: Signed distance at the step end [m].
-        fd1: Its rate at the step end [m/s].
-        h: Step length [s], > 0.
     """
     return (2.0 * (np.asarray(f0) - f1) + h * (np.asarray(fd0) + fd1)) / (h * h * h)
 

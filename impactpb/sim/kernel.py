@@ -118,11 +118,8 @@ class RobotKernel:
     ) -> float:
         """One step of length ``h`` of every row, with the torque held (eq. (3)).
 
-        With damping, one ETDRK4 step (Cox–Matthews): ``M(q0)⁻¹ D`` frozen at the start state
-        and its linear flow integrated exactly, so the step is stable for any ``h·d/M`` and
-        exact for constant forcing (right quasi-static drift of stiffly damped joints), and
-        fourth order for mild damping; one CRBA, Cholesky and n × n eigen-decomposition plus
-        four ABA calls. Without damping, classical RK4 (four ABA calls).
+        ETDRK4 with damping (one CRBA, Cholesky and n × n eigen-decomposition plus four ABA
+        calls), else classical RK4 (four ABA calls); see the module docstring.
 
         Args:
             q0: Start positions (B, n) [rad].
@@ -179,17 +176,15 @@ class RobotKernel:
         gap: tuple[float, float, float],
         row0: int,
     ) -> tuple[int, int, float, tuple[float, float, float], bool]:
-        """Control ticks ``k0 <= k < k_end`` of one robot, each as the simulation loop runs it.
+        """Control ticks ``k0 <= k < k_end`` of one robot, each as the Python tick runs it.
 
-        For the shipped PD (20) or repetitive controller (32)-(33) with diagonal gains, the
-        cubic reference and a plane (``plan``), one step per tick: the phase
+        Per tick (:mod:`~impactpb.sim.native_ticks` says for which runs): the phase
         ``s = k·dt − t_last``, ``q_d, q̇_d``, the torque (and the repetitive controller's
         record writes into its :class:`~impactpb.control.cycle_memory.CycleMemory`), the tick
         row at ``row0, row0 + 1, …`` when ``k % log_every == 0``, the step, the tip gap and
         the divergence test. It stops *before* committing a tick whose step may hold an event
-        (:func:`~impactpb.sim.hermite.hermite_lower_bound` within the step's
-        :func:`~impactpb.sim.hermite.dip_margin`), or whose phase the reference rejects, and
-        *after* a tick that diverged.
+        (the Hermite bound within the step's dip margin, :mod:`~impactpb.sim.hermite`), or
+        whose phase the reference rejects, and *after* a tick that diverged.
 
         Args:
             plan: The run's constants (:data:`TickPlan`).

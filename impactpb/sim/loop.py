@@ -124,6 +124,7 @@ class _Run:
         self.batched = initial.batched
         self.B, self.n = batch, n = initial.n_robots, initial.n
         self.kernel = RobotKernel(plant.robot)
+        self.joint_names = plant.robot.joint_names  # q order, for the messages
         self.threads = resolve_threads(batch, settings.threads)
         self.gap = TipGap(self.kernel, plant.surface, batch)
         self.io, law = start_run(plant.perturbations, plant.impact_law, batch, n)
@@ -338,8 +339,8 @@ class _Run:
             else:
                 j = int(np.argmax(np.abs(v[i])))
                 cause = (
-                    f"divergence: joint {j} speed |q̇| = {abs(float(v[i, j])):.6g} rad/s "
-                    f"exceeds sim.max_speed = {limit:g} rad/s"
+                    f"divergence: joint '{self.joint_names[j]}' speed |q̇| = "
+                    f"{abs(float(v[i, j])):.6g} rad/s exceeds sim.max_speed = {limit:g} rad/s"
                 )
             self._fail(int(i), t, cause, diverged=True)
 

@@ -1,13 +1,14 @@
 """Native ticks: when the compiled kernel may run whole control ticks of a run.
 
-For one robot with one step per tick, the shipped :class:`~impactpb.control.PassivityPD` or
-:class:`~impactpb.control.RepetitiveController` with diagonal gains, a
-:class:`~impactpb.reference.CubicImpactReference` and a :class:`~impactpb.surfaces.Plane`
-(``SimSettings.native_ticks``, on by default), the simulation loop hands each run of ticks in
-free flight (armed, not in contact) up to the next progress report to one
-:meth:`~impactpb.sim.kernel.RobotKernel.run_ticks` call, which does per tick what the Python
-tick does, with the same float operations, and stops before a tick whose step may hold an
-event; that tick runs in Python. The first tick always runs in Python (the output shape
+Eligible runs (``SimSettings.native_ticks``, on by default): one robot, one step per tick,
+exactly the shipped :class:`~impactpb.control.PassivityPD` or
+:class:`~impactpb.control.RepetitiveController` with diagonal gains (a scalar β, no
+``torque_limit``), a :class:`~impactpb.reference.CubicImpactReference`, a
+:class:`~impactpb.surfaces.Plane` and an unperturbed plant: what
+:meth:`~impactpb.sim.kernel.RobotKernel.run_ticks` reproduces with the same float operations.
+The simulation loop hands each run of ticks in free flight (armed, not in contact) up to the
+next progress report to one ``run_ticks`` call, which stops before a tick whose step may hold
+an event; that tick runs in Python. The first tick always runs in Python (the output shape
 checks). Other runs take the Python tick throughout.
 """
 
@@ -40,14 +41,10 @@ def native_plan(
     batch_size: int,
     perturbed: bool = False,
 ) -> TickPlan | None:
-    """The kernel's plan when the compiled ticks can run this run, else None.
+    """The kernel's plan when the compiled ticks can run this run (see the module), else None.
 
-    Eligible: ``settings.native_ticks``, one robot, one step per tick, exactly the shipped
-    PassivityPD or RepetitiveController with diagonal gains (a scalar β, no torque_limit), a
-    CubicImpactReference and a
-    Plane (what :meth:`~impactpb.sim.kernel.RobotKernel.run_ticks` reproduces operation for
-    operation), and an unperturbed plant (``perturbed``: the plant has
-    :class:`~impactpb.sim.perturbations.PlantPerturbations`, applied by the Python tick only).
+    ``perturbed``: the plant has :class:`~impactpb.sim.perturbations.PlantPerturbations`,
+    which only the Python tick applies.
     """
     st, ctrl, ref = settings, controller, reference
     if perturbed or not (st.native_ticks and batch_size == 1 and st.substeps == 1):

@@ -28,29 +28,18 @@ loop then runs exactly its unperturbed code: results are bit for bit those witho
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from impactpb.errors import ConfigError
 from impactpb.impact import ImpactLaw, ImpactResult, validate_restitution
+from impactpb.sim.settings import number
 
 __all__ = ["PerturbedIO", "PlantPerturbations", "SampledRestitutionLaw", "start_run"]
 
 FloatArray = NDArray[np.float64]
-
-
-def _nonnegative(value: Any, field: str, unit: str) -> float:
-    """A finite number >= 0 (the field ``field``, unit ``unit``)."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ConfigError(field, f"expected a number >= 0 {unit}, got {value!r}")
-    x = float(value)
-    if not (math.isfinite(x) and x >= 0.0):
-        raise ConfigError(field, f"expected a finite number >= 0 {unit}, got {x}")
-    return x
 
 
 def _joint_vector(value: ArrayLike | None, field: str, unit: str, positive: bool
@@ -109,10 +98,10 @@ class PlantPerturbations:
         if isinstance(self.delay, bool) or not isinstance(self.delay, int) or self.delay < 0:
             raise ConfigError("plant.delay", f"expected an integer >= 0 [ticks], got "
                                              f"{self.delay!r}")
-        set_(self, "noise_q", _nonnegative(self.noise_q, "plant.noise.q", "[rad]"))
-        set_(self, "noise_v", _nonnegative(self.noise_v, "plant.noise.v", "[rad/s]"))
-        if not _nonnegative(self.coulomb_speed, "plant.friction.coulomb_speed", "[rad/s]") > 0:
-            raise ConfigError("plant.friction.coulomb_speed", "expected a speed > 0 [rad/s]")
+        set_(self, "noise_q", number(self.noise_q, "plant.noise.q", positive=False, unit=" [rad]"))
+        set_(self, "noise_v", number(self.noise_v, "plant.noise.v", positive=False,
+                                     unit=" [rad/s]"))
+        number(self.coulomb_speed, "plant.friction.coulomb_speed", positive=True, unit=" [rad/s]")
 
     @property
     def io_active(self) -> bool:

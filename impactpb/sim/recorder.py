@@ -66,33 +66,20 @@ class Recorder:
         force: Any,
         kind: int = ROW_TICK,
     ) -> None:
-        """Append one row: (B, n) vectors and (B,) scalars (or (n,) and scalars for B = 1).
+        """Append one row: (B, n) vectors and (B,) scalars (or (n,) and floats for B = 1).
 
-        Args:
-            t: Time [s].
-            q: Joint positions [rad].
-            v: Joint velocities [rad/s].
-            tau: Held torque [N·m].
-            q_d: Desired positions [rad].
-            v_d: Desired velocities [rad/s].
-            sdf: Signed distance [m].
-            phase: Phase s [s].
-            in_contact: Sustained-contact flag.
-            force: Normal contact force [N].
-            kind: Row kind (``ROW_*`` of :mod:`~.trajectory`).
+        At time ``t`` [s]: the state ``q`` [rad], ``v`` [rad/s], the held torque ``tau``
+        [N·m], the desired ``q_d``, ``v_d``; the signed distance ``sdf`` [m], ``phase`` s
+        [s], the sustained-contact flag, the contact ``force`` [N]; ``kind`` a ``ROW_*`` of
+        :mod:`~.trajectory`.
         """
         k = self.rows
         if k >= self._t.shape[0]:
             self._grow()
-        vec, sca = self._vec, self._sca
-        vec["q"][k] = q
-        vec["v"][k] = v
-        vec["tau"][k] = tau
-        vec["q_d"][k] = q_d
-        vec["v_d"][k] = v_d
-        sca["sdf"][k] = sdf
-        sca["phase"][k] = phase
-        sca["force"][k] = force
+        for name, x in zip(self._VECTORS, (q, v, tau, q_d, v_d), strict=True):
+            self._vec[name][k] = x
+        for name, x in zip(self._SCALARS, (sdf, phase, force), strict=True):
+            self._sca[name][k] = x
         self._contact[k] = in_contact
         self._t[k] = t
         self._kind[k] = kind

@@ -20,7 +20,8 @@ __all__ = ["InitialState", "SimSettings"]
 FloatArray = NDArray[np.float64]
 
 
-def _number(value: Any, field: str, *, positive: bool, unit: str) -> float:
+def number(value: Any, field: str, *, positive: bool, unit: str) -> float:
+    """A finite number, > 0 (``positive``) or >= 0, else a ConfigError naming ``field``."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise ConfigError(field, f"expected a number{unit}, got {value!r}")
     x = float(value)
@@ -76,13 +77,9 @@ class SimSettings:
             is False either way; strict makes the run a
             :class:`~impactpb.errors.SimulationError` (with the trajectory).
         native_ticks: Let the compiled kernel run the event-free control ticks of an
-            eligible run (one robot, ``substeps == 1``, the shipped
-            :class:`~impactpb.control.PassivityPD` or
-            :class:`~impactpb.control.RepetitiveController` with diagonal gains, a
-            :class:`~impactpb.reference.CubicImpactReference`, a
-            :class:`~impactpb.surfaces.Plane`); False runs every tick in Python. The
-            results agree to round-off (the same float operations), so it is not part of
-            :meth:`as_dict`.
+            eligible run (:mod:`~.native_ticks` says which); False runs every tick in
+            Python. The results agree to round-off (the same float operations), so it is
+            not part of :meth:`as_dict`.
     """
 
     duration: float
@@ -104,27 +101,27 @@ class SimSettings:
         def put(name: str, value: object) -> None:
             object.__setattr__(self, name, value)
 
-        put("duration", _number(self.duration, "sim.duration", positive=True, unit=" [s]"))
+        put("duration", number(self.duration, "sim.duration", positive=True, unit=" [s]"))
         put(
             "control_rate",
-            _number(self.control_rate, "sim.control_rate", positive=True, unit=" [Hz]"),
+            number(self.control_rate, "sim.control_rate", positive=True, unit=" [Hz]"),
         )
         put("substeps", _integer(self.substeps, "sim.substeps", 1))
         if self.threads is not None:
             put("threads", _integer(self.threads, "sim.threads", 1))
         put(
             "contact_speed",
-            _number(self.contact_speed, "sim.contact_speed", positive=False, unit=" [m/s]"),
+            number(self.contact_speed, "sim.contact_speed", positive=False, unit=" [m/s]"),
         )
-        put("max_speed", _number(self.max_speed, "sim.max_speed", positive=True, unit=" [rad/s]"))
-        tol = _number(self.event_tol, "sim.event_tol", positive=True, unit=" [s]")
+        put("max_speed", number(self.max_speed, "sim.max_speed", positive=True, unit=" [rad/s]"))
+        tol = number(self.event_tol, "sim.event_tol", positive=True, unit=" [s]")
         if tol > 1e-9:
             raise ConfigError("sim.event_tol", f"expected at most 1e-9 s, got {tol!r}")
         put("event_tol", tol)
         put("log_every", _integer(self.log_every, "sim.log_every", 1))
         put("chatter_limit", _integer(self.chatter_limit, "sim.chatter_limit", 1))
-        put("dip_margin", _number(self.dip_margin, "sim.dip_margin", positive=True, unit=" [m]"))
-        arm = _number(self.arm_height, "sim.arm_height", positive=True, unit=" [m]")
+        put("dip_margin", number(self.dip_margin, "sim.dip_margin", positive=True, unit=" [m]"))
+        arm = number(self.arm_height, "sim.arm_height", positive=True, unit=" [m]")
         if arm >= self.dip_margin:
             raise ConfigError(
                 "sim.arm_height",
@@ -133,7 +130,7 @@ class SimSettings:
         put("arm_height", arm)
         put(
             "progress_interval",
-            _number(self.progress_interval, "sim.progress_interval", positive=True, unit=" [s]"),
+            number(self.progress_interval, "sim.progress_interval", positive=True, unit=" [s]"),
         )
         if self.accuracy not in ("warn", "strict"):
             raise ConfigError(
