@@ -53,7 +53,7 @@ def test_gaussian_q_filter_is_zero_phase_with_its_documented_gain() -> None:
     assert int(np.argmax(bump)) == 1500  # the peak stays where it was
 
 
-def test_gaussian_q_filter_removes_the_nyquist_alternation_and_keeps_the_start() -> None:
+def test_gaussian_q_filter_removes_the_nyquist_alternation_and_keeps_the_rest() -> None:
     dt = 1e-3
     qf = GaussianQFilter(50.0, dt)
     s = np.arange(1000) * dt
@@ -66,17 +66,59 @@ def test_gaussian_q_filter_removes_the_nyquist_alternation_and_keeps_the_start()
     qf.apply(y)
     np.testing.assert_allclose(x[h:-h], y[h:-h], rtol=0, atol=1e-12)  # alternation: gone
     np.testing.assert_allclose(y[h:-h], smooth[h:-h], rtol=0, atol=2e-3)  # the rest: kept
-    # the start (right after an impact) is padded by odd reflection: a straight line is
-    # kept exactly there, start point included; the end (the tick held across the next
-    # impact) by even reflection: a constant is kept, a slope is smoothed at the end point
+    # both ends are padded by even reflection: a constant is kept everywhere, a straight
+    # line in the interior only; at either end point a slope is smoothed
     line = np.stack([2.0 - 3.0 * s, s], axis=1)
     y = line.copy()
     qf.apply(y)
-    np.testing.assert_allclose(y[:-h], line[:-h], rtol=0, atol=1e-12)
-    assert np.all(np.abs(y[-1] - line[-1]) > 1e-4)
+    np.testing.assert_allclose(y[h:-h], line[h:-h], rtol=0, atol=1e-12)
+    assert np.all(np.abs(y[0] - line[0]) > 1e-4) and np.all(np.abs(y[-1] - line[-1]) > 1e-4)
     const = np.full((1000, 2), 0.7)
     qf.apply(const)
     np.testing.assert_allclose(const, 0.7, rtol=0, atol=1e-14)
+
+
+def test_gaussian_q_filter_pads_both_ends_by_even_reflection() -> None:
+    # oracle: the kernel summed by hand over the mirrored indices x(-1-k) = x(k),
+    # x(L+k) = x(L-1-k), on a stretch longer than the kernel
+    qf = GaussianQFilter(50.0, 1e-3)
+    h, length = qf.half_width, 100
+    x = np.random.default_rng(0).normal(size=(length, 2))
+
+    def mirror(j: int) -> int:
+        return -1 - j if j < 0 else (2 * length - 1 - j if j >= length else j)
+
+    expected = np.array([sum(qf.kernel[k + h] * x[mirror(i + k)] for k in range(-h, h + 1))
+                         for i in range(length)])
+    y = x.copy()
+    qf.apply(y)
+    np.testing.assert_allclose(y, expected, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("length", [3, 40, 1500])
+def test_gaussian_q_filter_never_amplifies(length: int) -> None:
+    """Its matrix is symmetric, with weights >= 0 summing to 1 by rows and columns: norm 1.
+
+    On the Panda's grid (20 Hz, 5 kHz), odd reflection at the start had a norm of 4: a 2 ms
+    pulse at the start of the stretch came out with its value kept and its area tripled.
+    """
+    qf = GaussianQFilter(20.0, 2e-4)
+    matrix = np.eye(length)
+    qf.apply(matrix)  # column j: the filtered unit pulse at j
+    np.testing.assert_allclose(matrix, matrix.T, rtol=0, atol=1e-15)
+    assert matrix.min() >= 0.0
+    np.testing.assert_allclose(matrix.sum(axis=0), 1.0, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(matrix.sum(axis=1), 1.0, rtol=0, atol=1e-12)
+    assert np.linalg.norm(matrix, 2) <= 1.0 + 1e-12
+    pulse = np.zeros((length, 1))
+    pulse[: min(10, length - 1)] = 1.0  # up to 2 ms at the start, as a soft contact's
+    area, peak = pulse.sum(), 1.0
+    for _ in range(3):  # at every commit: the area kept, the peak no higher
+        qf.apply(pulse)
+        assert pulse.sum() == pytest.approx(area, rel=1e-12)
+        assert pulse.max() <= peak + 1e-15
+        peak = pulse.max()
+    assert peak < 1.0
 
 
 def test_shift_rows_interpolates() -> None:

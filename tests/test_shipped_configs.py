@@ -100,7 +100,7 @@ CONVERGENCE = {
     # UR5 on a table, 4 kHz; PD alone with the same gains: 0.035 rad
     config_path("ur5_hammer_table"): (0.010, 0.0062, 19),
     # Panda on a ball, 5 kHz; PD alone: 0.078 rad
-    config_path("panda_strike_sphere"): (0.0075, 0.0044, 18),
+    config_path("panda_strike_sphere"): (0.0075, 0.0038, 18),
     # double pendulum on a wall, 1 kHz; PD alone: 0.34 rad
     config_path("double_pendulum_wall"): (0.00035, 0.00019, 18),
     # user 3-link URDF on a table, 1 kHz; PD alone: 0.069 rad

@@ -54,8 +54,11 @@ controller:
   # couples them by ~50 N·m·s/rad, more than kv: Kv - alpha*M - beta/2 is indefinite (the
   # linear form of eq. (35) fails, smallest eigenvalue -43) and a ~5 Hz mode of the two
   # joints grows ~0.7 % per cycle under any sampling of (33) (max |dq| 0.0013 rad at 150 s,
-  # 0.022 rad at 600 s without the filter). Learning only below 20 Hz stops it (0.0016 rad
-  # at 600 s and falling) for 10 % more error at 20 s (0.0044 rad instead of 0.0039).
+  # 0.022 rad at 600 s without the filter). Learning only below 20 Hz stops it (5e-5 rad
+  # over the last 100 s of 600 s) at no cost at 20 s (0.0038 rad; 0.0039 without it). The
+  # filter pads both ends of the cycle by even reflection (impactpb/control/qfilter.py), so it
+  # never amplifies: on MuJoCo's soft contact, whose 2-5 ms episode opens each cycle, the
+  # learning converges too (0.0038-0.0062 rad over the last 5 s at 0.5-5 ms).
   filter: gaussian
   filter_cutoff: 20.0
 initial:

@@ -12,14 +12,20 @@ Two operations on a learned feedforward stored over a phase grid of spacing ``dt
   (−3 dB at the cutoff ``f_c``), ``Q(2 f_c) = 1/4`` and at the Nyquist frequency
   ``1/(2 dt)`` the alternating tick-to-tick component is removed to round-off once
   ``f_c`` is below about a quarter of the Nyquist frequency. The kernel is truncated at
-  ``±8σ`` and normalised to a DC gain of exactly 1. The start of the filtered stretch
-  (right after an impact) is padded by odd reflection (``x(−k) = 2x(0) − x(k)``, as
-  ``scipy.signal.filtfilt`` does by default), which keeps its value and slope: the filter
-  does not pull the sharp post-impact part of the feedforward towards the values later in
-  the cycle. The end (the tick held across the next impact) is padded by even reflection
-  (``x(L−1+k) = x(L−1−k)``), so the end point is smoothed with its neighbours like every
-  interior point: a point the filter passed unchanged would integrate whatever error the
-  filter keeps its neighbours from removing.
+  ``±8σ`` and normalised to a DC gain of exactly 1. Both ends of the filtered stretch
+  (right after an impact, and the tick held across the next one) are padded by even,
+  half-sample reflection (``x(−1−k) = x(k)``, ``x(L+k) = x(L−1−k)``): every output point
+  is then a weighted mean of the input with weights ``≥ 0`` summing to 1, the filter's
+  matrix is symmetric, and its norm is 1 (``max |Qx| ≤ max |x|``, ``‖Qx‖ ≤ ‖x‖``, the
+  sum of ``x`` kept). An end point is smoothed with its neighbours like every interior
+  point (a point the filter passed unchanged would integrate whatever error the filter
+  keeps its neighbours from removing). Odd reflection at the start
+  (``x(−k) = 2x(0) − x(k)``, ``scipy.signal.filtfilt``'s default, which keeps a straight
+  line there) has negative weights and a norm of about 4 at 20 Hz on a 5 kHz grid: a pulse
+  of the feedforward in the first milliseconds of the cycle, which a soft contact lasting
+  that long makes the learning add at every cycle, comes out with its value kept and its
+  area spread over the next ``~3σ``, tripled (2 ms, 20 Hz); repeated at every commit, it
+  grows without bound (README, "The same controller on MuJoCo's soft contact").
 * :func:`shift_rows`: ``y[k] = x(k + d)`` by linear interpolation (a fractional shift of
   ``d`` grid steps, ``|d| ≤ 1``), which re-references the memory to the phases at which
   the next cycle's ticks will read it.
@@ -91,9 +97,7 @@ class GaussianQFilter:
         if length < 3:
             return
         h = self.half_width
-        left = np.pad(x, ((h, 0), (0, 0)), mode="reflect", reflect_type="odd")[:h]
-        right = np.pad(x, ((0, h), (0, 0)), mode="symmetric")[length:]
-        padded = np.concatenate([left, x, right])
+        padded = np.pad(x, ((h, h), (0, 0)), mode="symmetric")
         for j in range(x.shape[1]):
             x[:, j] = np.convolve(padded[:, j], self.kernel, mode="valid")
 
