@@ -38,7 +38,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from impactpb.analysis.lyapunov import lyapunov_at_impacts, lyapunov_v_trajectory
+from impactpb.analysis.lyapunov import lyapunov_at_impacts, lyapunov_v
 from impactpb.analysis.lyapunov2 import feedforward_terms
 from impactpb.analysis.protocols import (
     FloatArray,
@@ -169,10 +169,12 @@ def contraction_estimate(v_post: ArrayLike, applies: bool) -> Contraction | None
     return Contraction(c12, c13, int(x.size))
 
 
-def _cycle_errors(traj: TrajectoryLike, starts: FloatArray, ends: FloatArray,
-                  window: float) -> FloatArray:
-    """The largest |Δq|, |Δq̇| and |Δq̇| at phases ≥ window, per cycle (K, 3)."""
-    dq, dv = tracking_errors(traj)
+def _cycle_errors(traj: TrajectoryLike, dq: FloatArray, dv: FloatArray, starts: FloatArray,
+                  ends: FloatArray, window: float) -> FloatArray:
+    """The largest |Δq|, |Δq̇| and |Δq̇| at phases ≥ window, per cycle (K, 3).
+
+    ``dq``, ``dv``: the run's tracking errors at every log row (:func:`tracking_errors`).
+    """
     t = np.asarray(traj.t, dtype=float)
     kind = getattr(traj, "kind", None)
     pre = np.zeros(len(t), bool) if kind is None else np.asarray(kind) == 1
@@ -228,10 +230,11 @@ def cycle_table(
     require_single(traj, "cycle_table")
     lyap = lyapunov_at_impacts(robot, traj, reference, kp, kv, alpha)
     k = len(lyap.t)
-    v_start = np.concatenate([[lyapunov_v_trajectory(robot, traj, kp, kv, alpha)[0]],
-                              lyap.v_post])
+    dq, dv = tracking_errors(traj)
+    v0 = lyapunov_v(robot, np.asarray(traj.q)[:1], dq[:1], dv[:1], kp, kv, alpha)[0]  # V(0)
+    v_start = np.concatenate([[v0], lyap.v_post])
     starts = np.concatenate([[0.0], lyap.t[:-1]]) if k else np.zeros(0)
-    errors = _cycle_errors(traj, starts, lyap.t, window)
+    errors = _cycle_errors(traj, dq, dv, starts, lyap.t, window)
     v2 = np.full(k + 1, np.nan)
     peaks = np.full((k, 4), np.nan)
     if beta is not None and k:
