@@ -156,10 +156,7 @@ class RepetitiveController(BaseController):
             self.n, dt, horizon, 1, update=update, filter=filter,
             filter_cutoff=filter_cutoff, leakage=leakage, prefix=prefix,
         )
-        mem = self.cycle_memory
-        self.dt, self.horizon = mem.dt, mem.horizon
-        self.update, self.filter = mem.rule.update, mem.rule.filter
-        self.filter_cutoff, self.leakage = mem.rule.filter_cutoff, mem.rule.leakage
+        self.dt, self.horizon = self.cycle_memory.dt, self.cycle_memory.horizon
 
     def _reset(self, batch_size: int) -> None:
         """Zero the memory and the history; size them for ``batch_size`` robots."""
@@ -246,6 +243,26 @@ class RepetitiveController(BaseController):
                 positive and finite.
         """
         self.cycle_memory.end_cycle(robots, cycle_time)
+
+    @property
+    def update(self) -> str:
+        """Sampled form of the update (33): ``"causal"`` or ``"literal"``."""
+        return self.cycle_memory.rule.update
+
+    @property
+    def filter(self) -> str:
+        """Robustness filter: ``"none"`` or ``"gaussian"``."""
+        return self.cycle_memory.rule.filter
+
+    @property
+    def filter_cutoff(self) -> float:
+        """−3 dB frequency of the Gaussian Q-filter [Hz]."""
+        return self.cycle_memory.rule.filter_cutoff
+
+    @property
+    def leakage(self) -> float:
+        """Leakage factor ``γ`` of each commit."""
+        return self.cycle_memory.rule.leakage
 
     @property
     def memory(self) -> FloatArray:
