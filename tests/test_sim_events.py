@@ -289,18 +289,23 @@ def test_snap_root_is_canonical_and_unbiased() -> None:
     for offset in (0.1, 0.4, 0.6, 0.9):  # root at a fraction of a grid cell
         root = (math.floor(0.3e-3 / spacing) + offset) * spacing
 
-        def g(t: float, root: float = root) -> float:
-            return root - t
+        def g(t: float, root: float = root) -> float:  # a smooth, curved crossing
+            return (root - t) * (1.0 + 3.0e3 * (t - root)) + 1e-17 * math.sin(1e15 * t)
 
         # two brackets from different iteration paths snap to the same grid point
-        a = snap_root(g, root - 3e-13, root + 2e-13, spacing)
-        b = snap_root(g, root - 1e-13, root + 4e-13, spacing)
+        a = snap_root(root - 3e-13, g(root - 3e-13), root + 2e-13, g(root + 2e-13), spacing)
+        b = snap_root(root - 1e-13, g(root - 1e-13), root + 4e-13, g(root + 4e-13), spacing)
         assert a == b and (a / spacing).is_integer()
         assert abs(a - root) <= 0.5 * spacing * (1 + 1e-9)  # the nearest grid point
-    # a limit below the grid point keeps the bracket end
+        # the bracket brent_root returns for the same root snaps there too
+        bracket = brent_root(g, root - 1e-4, root + 2e-4, g(root - 1e-4), g(root + 2e-4), 5e-13)
+        assert snap_root(*bracket, spacing) == a
+    # a limit below the grid point, a reversed bracket or no sign change keep the bracket end
     root = 0.3e-3 + 1.234e-13
-    assert snap_root(lambda t: root - t, root - 1e-13, root + 1e-14, spacing,
+    assert snap_root(root - 1e-13, 1e-13, root + 1e-14, -1e-14, spacing,
                      limit=root + 1e-14) == root + 1e-14
+    assert snap_root(root + 1e-13, 1e-13, root, -1e-14, spacing) == root
+    assert snap_root(root - 1e-13, 1e-13, root, 1e-14, spacing) == root
 
 
 GRAZE_OMEGA = 5.0  # [rad/s]: the Hermite error L (ω h)⁴ / 384 is 5e-6 m at 20 Hz

@@ -90,17 +90,15 @@ class _Search:
         return _Sample(tau, f, fd)
 
     def root(self, a: _Sample, b: _Sample) -> float:
-        """Root of g on a bracket with g(a) > 0 >= g(b); the <= 0 side is returned."""
+        """Root of g on a bracket with g(a) > 0 >= g(b), on the canonical grid (snap_root)."""
         budget = max(self.max_evals - self.evals, 1)
 
         def fun(tau: float) -> float:
             self.evals += 1
             return self.g(tau)[0]
 
-        x_pos, _, x_neg, _ = brent_root(
-            fun, a.tau, b.tau, a.f, b.f, 0.5 * self.xtol, maxiter=budget + 64
-        )
-        return snap_root(fun, x_pos, x_neg, grid_spacing(self.xtol), limit=b.tau)
+        bracket = brent_root(fun, a.tau, b.tau, a.f, b.f, 0.5 * self.xtol, maxiter=budget + 64)
+        return snap_root(*bracket, grid_spacing(self.xtol), limit=b.tau)
 
     def crit(self, a: _Sample, b: _Sample) -> list[tuple[float, float, bool]]:
         pts = hermite_critical_points(a.f, a.fd, b.f, b.fd, b.tau - a.tau)

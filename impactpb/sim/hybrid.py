@@ -350,8 +350,8 @@ class HybridStepper:
             return contact.force(qa, va, tau)
 
         tol = self.settings.event_tol
-        x_pos, _, x_neg, _ = brent_root(force, 0.0, h, lam0, lam1, 0.5 * tol)
-        return snap_root(force, x_pos, x_neg, grid_spacing(tol), limit=h)
+        bracket = brent_root(force, 0.0, h, lam0, lam1, 0.5 * tol)
+        return snap_root(*bracket, grid_spacing(tol), limit=h)
 
     def _enter_contact(self, i: int, t: float, landing: bool, events: list[Event]) -> None:
         q, v = self._q[0], self._v[0]

@@ -1,10 +1,11 @@
 """Bracketed root finding for event times: Brent-Dekker and the canonical time grid.
 
 :func:`brent_root` keeps a bracket of the sign change throughout; :func:`snap_root` then
-moves the root to the nearest point of a grid of spacing ``grid_spacing(event_tol)`` (a power
-of two, 4.5e-13 s for ``event_tol = 1e-12`` s), so an event time depends on the trajectory
-only, not on the iterations that found it (a batch and a single run agree even when
-round-off differs), with no bias that would accumulate over a sequence of impacts.
+rounds the root it brackets to the nearest point of a grid of spacing
+``grid_spacing(event_tol)`` (a power of two, 4.5e-13 s for ``event_tol = 1e-12`` s), so an
+event time depends on the trajectory only, not on the iterations that found it (a batch and
+a single run agree even when round-off differs), with no bias that would accumulate over a
+sequence of impacts.
 """
 
 from __future__ import annotations
@@ -109,52 +110,40 @@ def grid_spacing(xtol: float) -> float:
 
 
 def snap_root(
-    fun: Callable[[float], float],
     x_pos: float,
+    f_pos: float,
     x_neg: float,
+    f_neg: float,
     spacing: float,
     limit: float = math.inf,
 ) -> float:
-    """Canonical root: the grid point ``j * spacing`` nearest to the sign change of ``fun``.
+    """Canonical root: the grid point ``j * spacing`` nearest to the root in a bracket.
 
-    Given a bracket from :func:`brent_root` (``fun(x_pos) > 0 >= fun(x_neg)``, ``x_pos <
-    x_neg``, a few grid steps wide), bisect on the grid indices to the two neighbours
-    ``fun(j s) > 0 >= fun((j + 1) s)`` and return the one where ``|fun|`` is smaller. The
-    result depends on the values of ``fun`` at grid points only, not on the path Brent's
-    iterations took, so two runs whose functions differ by round-off return the same time
-    (unless the root is within round-off of a grid point or of a cell midpoint), and the
-    rounding is unbiased, so a sequence of events does not drift one way. The result is
-    within ``spacing`` of the true root (half of it for a locally linear ``fun``).
+    Given the final bracket of :func:`brent_root` (``f_pos = fun(x_pos) > 0 >= f_neg =
+    fun(x_neg)``, ``x_pos < x_neg``, at most a grid cell or two wide), the root is
+    interpolated linearly between the two ends and rounded to the nearest grid point. Over
+    so narrow a bracket the interpolation error (``fun'' w² / fun'`` for a width ``w``
+    ≈ 5e-13 s) and the round-off of ``fun`` shift the estimate far less than a grid step,
+    so two runs whose iterations took different paths, or whose functions differ by
+    round-off, return the same time unless the root lies within that shift of a cell
+    midpoint; and the rounding is unbiased, so a sequence of events does not drift one
+    way. The result is within half a ``spacing`` (plus that shift) of the true root. No
+    function evaluation: the caller evaluates the state at the returned time.
 
     Args:
-        fun: The function of ``tau`` [s].
         x_pos: Bracket end with ``fun > 0``, left of ``x_neg``.
+        f_pos: ``fun(x_pos)``.
         x_neg: Bracket end with ``fun <= 0``.
+        f_neg: ``fun(x_neg)``.
         spacing: Grid spacing [s] (see :func:`grid_spacing`).
         limit: Largest admissible result [s] (the end of the step).
 
     Returns:
         The grid point [s], or ``x_neg`` itself when the grid cannot be used: a reversed
-        bracket, a sign pattern that is not a single crossing, or a grid point beyond
-        ``limit``.
+        bracket, values that do not bracket a sign change, or a grid point beyond ``limit``.
     """
-    if not x_pos < x_neg:
+    if not (x_pos < x_neg and f_pos > 0.0 >= f_neg):
         return x_neg
-    lo = math.floor(x_pos / spacing)  # fun(lo * spacing) > 0 expected (left of x_pos)
-    hi = math.ceil(x_neg / spacing)  # fun(hi * spacing) <= 0 expected (right of x_neg)
-    if hi * spacing > limit or lo < 0:
-        return x_neg
-    f_lo = fun(lo * spacing)
-    if lo * spacing > x_pos or f_lo <= 0.0:
-        return x_neg
-    f_hi = fun(hi * spacing)
-    if hi * spacing < x_neg or f_hi > 0.0:
-        return x_neg
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        f_mid = fun(mid * spacing)
-        if f_mid > 0.0:
-            lo, f_lo = mid, f_mid
-        else:
-            hi, f_hi = mid, f_mid
-    return lo * spacing if abs(f_lo) < abs(f_hi) else hi * spacing
+    root = x_pos + (x_neg - x_pos) * (f_pos / (f_pos - f_neg))
+    grid = round(root / spacing) * spacing
+    return grid if 0.0 <= grid <= limit else x_neg
