@@ -1,9 +1,10 @@
 """The contact terms of the impact map Φ(q) of eq. (6): Jn, M and ``M⁻¹ Jnᵀ``, ``Jn M⁻¹ Jnᵀ``.
 
 Before the terms are formed the contact is checked: the tip must be on the surface (eq. (4))
-and the contact not singular (``Jn ≈ 0``: the tip cannot move along the normal). With
-M = L Lᵀ (Cholesky), ``u = L⁻¹ Jnᵀ``, ``Jn M⁻¹ Jnᵀ = uᵀu`` and ``M⁻¹ Jnᵀ = L⁻ᵀ u`` by
-triangular solves: no inverse is formed. Failures raise :class:`~impactpb.errors.ImpactError`.
+and the contact not singular (``Jn ≈ 0``: the tip cannot move along the normal), and M
+positive definite (a Cholesky factorisation); ``M⁻¹ Jnᵀ`` is then one linear solve (no
+inverse is formed) and ``Jn M⁻¹ Jnᵀ`` its product with Jn. Failures raise
+:class:`~impactpb.errors.ImpactError`.
 """
 
 from __future__ import annotations
@@ -100,27 +101,8 @@ def check_not_singular(
         )
 
 
-def _forward_substitution(lower: FloatArray, b: FloatArray) -> FloatArray:
-    """Solve L x = b for a batch: L (B, n, n) lower triangular, b (B, n)."""
-    x = np.empty_like(b)
-    for i in range(b.shape[1]):
-        acc = np.einsum("bj,bj->b", lower[:, i, :i], x[:, :i])
-        x[:, i] = (b[:, i] - acc) / lower[:, i, i]
-    return x
-
-
-def _back_substitution_transposed(lower: FloatArray, b: FloatArray) -> FloatArray:
-    """Solve Lᵀ x = b for a batch: L (B, n, n) lower triangular, b (B, n)."""
-    n = b.shape[1]
-    x = np.empty_like(b)
-    for i in range(n - 1, -1, -1):
-        acc = np.einsum("bj,bj->b", lower[:, i + 1 :, i], x[:, i + 1 :])
-        x[:, i] = (b[:, i] - acc) / lower[:, i, i]
-    return x
-
-
 def factor_contact(jn: FloatArray, mass: FloatArray, qb: FloatArray, what: str) -> ContactTerms:
-    """The terms ``M⁻¹ Jnᵀ`` and ``Jn M⁻¹ Jnᵀ`` by a Cholesky factor of M.
+    """The terms ``M⁻¹ Jnᵀ`` and ``Jn M⁻¹ Jnᵀ``, after a Cholesky test that M is definite.
 
     Args:
         jn: Normal Jacobians (B, n) [m/rad].
@@ -135,17 +117,16 @@ def factor_contact(jn: FloatArray, mass: FloatArray, qb: FloatArray, what: str) 
         ImpactError: A mass matrix is not positive definite.
     """
     try:
-        lower = np.asarray(np.linalg.cholesky(mass), dtype=np.float64)
+        np.linalg.cholesky(mass)
     except np.linalg.LinAlgError as err:
         raise ImpactError(
             f"{what}: the mass matrix is not positive definite at q = {_fmt(qb[0])}"
             + ("" if qb.shape[0] == 1 else " (or another configuration of the batch)")
         ) from err
-    u = _forward_substitution(lower, jn)  # L u = Jnᵀ
-    minv_jn = _back_substitution_transposed(lower, u)  # Lᵀ y = u → y = M⁻¹ Jnᵀ
+    minv_jn = np.asarray(np.linalg.solve(mass, jn[:, :, None])[:, :, 0], dtype=np.float64)
     return ContactTerms(
         jn=jn,
         mass=mass,
         minv_jn=minv_jn,
-        jn_minv_jn=np.einsum("bi,bi->b", u, u),
+        jn_minv_jn=np.einsum("bi,bi->b", jn, minv_jn),
     )
