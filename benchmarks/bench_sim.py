@@ -103,7 +103,7 @@ class Preset:
 PRESETS = {
     "full": Preset("full", 20.0, 20.0, 20.0, 2.0, 5, 3),
     "quick": Preset(
-        "quick", 3.0, 1.2, 3.0, 0.0, 3, 2, case_budget_s=15.0, floor_windows=(3, 1)
+        "quick", 3.0, 1.2, 3.0, 0.0, 3, 6, case_budget_s=30.0, floor_windows=(3, 1)
     ),
     "tiny": Preset("tiny", 0.05, 0.05, 0.05, 0.0, 1, 1, batch=8, warmup=0.01),
 }

@@ -11,7 +11,9 @@ at every cycle start, every cycle, no lag. Measured with the default ``update: c
 holds at 2 kHz in both planes and at 1 kHz in the vertical plane; at 1 kHz in the
 horizontal plane V2(t_s17⁺) = 1.6304 J after V2(t_s16⁺) = 1.6295 J (+0.00094 J), which
 the strict xfail records (the paper's gains violate (35) on joint 2, so (35)-(38) do not
-guarantee the decrease).
+guarantee the decrease). That rise sits in the first grid cell of cycle 18, whose first tick
+came 0.13 ms after its impact; over 60 s it stays the only one, and V2 falls at every cycle
+start at 2 and 5 kHz in both planes.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from __future__ import annotations
 import re
 from functools import cache
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -57,14 +60,21 @@ def _agrees(value: float, printed: str) -> bool:
 
 
 @cache
-def _table(gravity: str, rate: float = 1000.0) -> analysis.CycleTable:
+def _run(gravity: str, rate: float = 1000.0, duration: float = 20.0) -> tuple[Any, Any]:
+    """The built paper experiment (repetitive) in one plane at one rate, and its run."""
     exp = load_experiment(reproduction.PAPER_CONFIG,
-                          overrides=[f"robot.gravity={gravity}", f"sim.control_rate={rate:g}"])
+                          overrides=[f"robot.gravity={gravity}", f"sim.control_rate={rate:g}",
+                                     f"sim.duration={duration:g}"])
     built = exp.build()
-    traj = built.run()
+    return built, built.run()
+
+
+@cache
+def _table(gravity: str, rate: float = 1000.0, duration: float = 20.0) -> analysis.CycleTable:
+    built, traj = _run(gravity, rate, duration)
     c = built.controller
-    return analysis.cycle_table(built.robot, traj, built.reference, c.kp.matrix,  # type: ignore[attr-defined]
-                                c.kv.matrix, c.alpha, c.learning_gain.matrix)  # type: ignore[attr-defined]
+    return analysis.cycle_table(built.robot, traj, built.reference, c.kp.matrix,
+                                c.kv.matrix, c.alpha, c.learning_gain.matrix)
 
 
 def test_the_per_cycle_table_of_the_readme() -> None:
@@ -108,6 +118,59 @@ def test_the_one_rise_of_v2_horizontal_1khz() -> None:
     assert up.tolist() == [17]
     assert _agrees(v2[17], "1.6304") and _agrees(v2[16], "1.6295")
     assert _agrees(v2[17] - v2[16], "0.00094")
+
+
+def test_the_rise_of_v2_sits_in_the_first_millisecond_of_cycle_18() -> None:
+    """The README: cycle 18's first tick came 0.13 ms after its impact (0.80-0.95 ms in the
+    three cycles before), and the grid point s = 0 adds +0.0094 J to the applied integral
+    of (34) while the rest of the cycle removes 0.0089 J (recomputed here from the log:
+    the feedforward u = τ + Kv Δq̇ + Kp Δq at the ticks, linearly interpolated onto the
+    grid k·dt, ½ Δuᵀ β⁻¹ Δu · dt per grid point)."""
+    built, traj = _run(HORIZONTAL)
+    c, robot, ref = built.controller, built.robot, built.reference
+    ticks = np.asarray(traj.kind) == 0
+    t = np.asarray(traj.t)[ticks]
+    dq, ddq = traj.q - traj.q_d, traj.v - traj.v_d
+    u = (traj.tau + ddq @ np.asarray(c.kv.matrix).T + dq @ np.asarray(c.kp.matrix).T)[ticks]
+    starts = np.concatenate([[0.0], traj.impact_t])
+    dt = 1e-3
+    grid = np.arange(round((ref.period + ref.overrun) / dt) + 1) * dt
+    u_d = robot.inverse_dynamics(*ref.evaluate(grid))
+    w = np.linalg.inv(np.asarray(c.learning_gain.matrix))
+
+    def cycle(i: int) -> tuple[float, np.ndarray]:  # cycle i (1-based): first tick phase, cells
+        rows = (t > starts[i - 1]) & (t <= starts[i])
+        phase = t[rows] - starts[i - 1]
+        ui = np.stack([np.interp(grid, phase, u[rows, j]) for j in range(u.shape[1])], axis=1)
+        du = ui - u_d
+        cells = 0.5 * np.einsum("gi,ij,gj->g", du, w, du) * dt
+        return float(phase[0]), np.where(grid <= starts[i] - starts[i - 1], cells, 0.0)
+
+    first = {i: cycle(i) for i in (15, 16, 17, 18)}
+    assert _agrees(1000 * first[18][0], "0.13")
+    before = [1000 * first[i][0] for i in (15, 16, 17)]
+    assert _agrees(min(before), "0.80") and _agrees(max(before), "0.95")
+    change = first[18][1] - first[17][1]
+    assert _agrees(change[0], "0.0094") and _agrees(change[1:].sum(), "-0.0089")
+
+
+@pytest.mark.parametrize(("gravity", "rate", "rises"), [
+    pytest.param(VERTICAL, 1000.0, [], id="vertical-1kHz"),
+    pytest.param(HORIZONTAL, 1000.0, [17], id="horizontal-1kHz"),
+    pytest.param(VERTICAL, 2000.0, [], id="vertical-2kHz"),
+    pytest.param(HORIZONTAL, 2000.0, [], id="horizontal-2kHz"),
+    pytest.param(VERTICAL, 5000.0, [], id="vertical-5kHz"),
+    pytest.param(HORIZONTAL, 5000.0, [], id="horizontal-5kHz"),
+])
+def test_v2_over_60_s_as_the_readme_says(gravity: str, rate: float, rises: list[int]) -> None:
+    """The README: over 60 s V2 falls at every one of the 59 (vertical) and 58 (horizontal)
+    cycle starts at 2 and 5 kHz, and at 1 kHz the rise at t_s17 (horizontal) stays the only
+    one."""
+    table = _table(gravity, rate, 60.0)
+    v2 = _v2_at_cycle_starts(table)
+    assert table.v2_compared == (59 if gravity == VERTICAL else 58) == v2.size - 1
+    assert (np.flatnonzero(np.diff(v2) >= 0.0) + 1).tolist() == rises
+    assert table.v2_rises == len(rises)
 
 
 def _v2_at_cycle_starts(table: analysis.CycleTable) -> np.ndarray:
