@@ -39,7 +39,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from impactpb.analysis.lyapunov import lyapunov_at_impacts, lyapunov_v
-from impactpb.analysis.lyapunov2 import feedforward_terms
+from impactpb.analysis.lyapunov2 import cycle_of_rows, feedforward_terms
 from impactpb.analysis.protocols import (
     FloatArray,
     ReferenceLike,
@@ -176,11 +176,8 @@ def _cycle_errors(traj: TrajectoryLike, dq: FloatArray, dv: FloatArray, starts: 
     ``dq``, ``dv``: the run's tracking errors at every log row (:func:`tracking_errors`).
     """
     t = np.asarray(traj.t, dtype=float)
-    kind = getattr(traj, "kind", None)
-    pre = np.zeros(len(t), bool) if kind is None else np.asarray(kind) == 1
-    bounds = np.concatenate([starts, ends[-1:]])  # every impact starts a cycle
-    cycle = np.searchsorted(bounds, t, side="right") - 1
-    cycle = np.where(pre, np.searchsorted(bounds, t, side="left") - 1, cycle)
+    # every impact starts a cycle; the rows after the last impact get index K (none)
+    cycle = cycle_of_rows(traj, np.concatenate([starts, ends[-1:]]))
     edq, edv = np.max(np.abs(dq), axis=1), np.max(np.abs(dv), axis=1)
     out = np.full((len(starts), 3), np.nan)
     for i in range(len(starts)):

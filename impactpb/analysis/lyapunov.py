@@ -139,16 +139,12 @@ class ImpactLyapunov:
     def geometric_mean_contraction(self, skip: int = 0) -> float:
         """Geometric mean of the ratios after the first ``skip`` cycles (not c12 of (31)).
 
-        A mean hides the cycles in which V(t_si⁺) rises (:attr:`rises`).
+        A mean hides the cycles in which V(t_si⁺) rises
+        (:func:`impactpb.analysis.rises`, ``CycleTable.v_rises``).
         """
         c = self.contraction[skip:]
         c = c[np.isfinite(c) & (c > 0)]
         return float(np.exp(np.mean(np.log(c)))) if len(c) else float("nan")
-
-    @property
-    def rises(self) -> int:
-        """Number of cycles i ≥ 2 in which V(t_si⁺) > V(t_s(i−1)⁺)."""
-        return int(np.sum(np.diff(self.v_post) > 0.0))
 
 
 def lyapunov_at_impacts(

@@ -217,8 +217,12 @@ def feedforward_terms(
                             peak, peak_phase, peak_time, desired_peak, dt)
 
 
-def _cycle_of_rows(traj: TrajectoryLike, starts: FloatArray) -> np.ndarray[Any, Any]:
-    """The 0-based cycle of each log row (an impact's pre row ends the earlier cycle)."""
+def cycle_of_rows(traj: TrajectoryLike, starts: FloatArray) -> np.ndarray[Any, Any]:
+    """The 0-based cycle of each log row, for cycles starting at ``starts`` [s] (sorted).
+
+    A row at a start belongs to the cycle it starts, except an impact's pre row, which
+    ends the earlier one; indices are clipped to ``[0, len(starts) − 1]``.
+    """
     t = np.asarray(traj.t, dtype=float)
     idx = np.searchsorted(starts, t, side="right") - 1
     kind = getattr(traj, "kind", None)
@@ -293,5 +297,5 @@ def lyapunov_v2(
     terms = feedforward_terms(robot, traj, reference, kp, kv, beta)
     if terms.starts.size == 0:  # a log of one instant
         return np.asarray(v + first, dtype=np.float64)
-    second = terms.stored[_cycle_of_rows(traj, terms.starts)]
+    second = terms.stored[cycle_of_rows(traj, terms.starts)]
     return np.asarray(v + first + second, dtype=np.float64)
