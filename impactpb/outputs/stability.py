@@ -72,8 +72,10 @@ def _analysis_alpha(g: ControllerGains) -> float:
     """α of V (21): the controller's, or for a PD ½ min_s λ_min(R⁻¹ K_v) [1/s]."""
     if g.alpha is not None:
         return float(g.alpha)
+    from impactpb.analysis.lyapunov import gain_matrix
+
     assert g.inertia is not None
-    kv = np.diag(g.kv) if g.kv.ndim == 1 else g.kv
+    kv = gain_matrix(g.kv, g.inertia.n)
     lam = min(float(np.min(np.real(np.linalg.eigvals(np.linalg.solve(r, kv)))))
               for r in g.inertia.matrices)
     return 0.5 * lam
@@ -123,9 +125,10 @@ def _per_joint_35(g: ControllerGains, alpha: float) -> tuple[list[dict[str, Any]
 
 def _condition_21(g: ControllerGains, alpha: float) -> dict[str, Any]:
     """V (21) positive definite: per joint α < α_max, coupled λ_min(K_p + αK_v − α²R)."""
+    from impactpb.analysis.lyapunov import gain_matrix
+
     assert g.inertia is not None and g.margins is not None
-    kv = np.diag(g.kv) if g.kv.ndim == 1 else g.kv
-    kp = np.diag(g.kp) if g.kp.ndim == 1 else g.kp
+    kv, kp = gain_matrix(g.kv, g.inertia.n), gain_matrix(g.kp, g.inertia.n)
     lam = min(float(np.min(np.linalg.eigvalsh(kp + alpha * kv - alpha * alpha * r)))
               for r in g.inertia.matrices)
     per_joint = [{"joint": name, "margin": _finite(g.margins.v21[j])}
