@@ -92,8 +92,6 @@ SAMPLES = 65
 #: Frequencies ``θ = ω h`` [rad/tick] at which the causal update's gain is checked:
 #: log-spaced from 10⁻⁵ π to π (a slow error learns at ``θ → 0``, the tick's mode at π).
 THETAS = np.pi * np.logspace(-5.0, 0.0, 400)
-#: The sampled forms of the update (33) (``controller.update``).
-UPDATES = ("causal", "literal")
 
 
 @dataclass(frozen=True)

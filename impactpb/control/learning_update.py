@@ -267,7 +267,7 @@ def commit_cycle(
         start, stop = commit_literal(memory, record, samples, length, dt, keep)
     else:
         start, stop = commit_causal(memory, record, samples, held, keep)
-    if rule.q_filter is not None and stop - start >= 3:
+    if rule.q_filter is not None:  # (a stretch of fewer than 3 points stays as it is)
         rule.q_filter.apply(memory[start:stop])
     if rule.update == "literal":
         return math.nan, 0.0
