@@ -58,15 +58,18 @@ def _log() -> SimpleNamespace:
 
 
 def _oracle_stored(c: int, ud: float, beta: float) -> float:
-    """½ ∫₀^{1.3} (M_c(σ) − u_d)² / β dσ from the definition, on the grid k·DT."""
+    """½ ∫₀^{1.3} (M_c(σ) − u_d)² / β dσ from the definition, on the grid k·DT
+    (trapezoid: the memory jumps at grid points, which take the value of the cycle that
+    reaches them)."""
     reach = np.array([1.0, 0.8, 1.1, 0.6])
-    total = 0.0
+    values = []
     for sigma in np.arange(0.0, 1.3 + 1e-9, DT):
         later = [k for k in range(c, 4) if reach[k] >= sigma - 1e-12]
         earlier = [k for k in range(c) if reach[k] >= sigma - 1e-12]
         u = LEVELS[later[0]] if later else (LEVELS[earlier[-1]] if earlier else 0.0)
-        total += 0.5 * (u - ud) ** 2 / beta * DT
-    return total
+        values.append(0.5 * (u - ud) ** 2 / beta)
+    y = np.array(values)
+    return float(np.sum(0.5 * (y[1:] + y[:-1])) * DT)
 
 
 @pytest.mark.parametrize("ud", [0.0, 0.7])
@@ -77,12 +80,55 @@ def test_both_integrals_of_34_per_cycle(ud: float) -> None:
     np.testing.assert_array_equal(terms.complete, [True, True, True, False])
     np.testing.assert_allclose(terms.dt, DT)
     for c, reach in enumerate([1.0, 0.8, 1.1, 0.6]):
-        points = int(np.floor(reach / DT + 1e-9)) + 1
-        want = 0.5 * (LEVELS[c] - ud) ** 2 / beta * points * DT
+        want = 0.5 * (LEVELS[c] - ud) ** 2 / beta * reach  # a constant: exact
         np.testing.assert_allclose(terms.applied[c], want, rtol=1e-12, atol=1e-15)
         np.testing.assert_allclose(terms.stored[c], _oracle_stored(c, ud, beta), rtol=1e-9)
     np.testing.assert_allclose(terms.peak, LEVELS)
     np.testing.assert_allclose(terms.desired_peak, abs(ud))
+
+
+SMOOTH_IMPACTS = np.array([0.4537, 0.8921, 1.3303])  # off the tick grid: ticks lag them
+
+
+def _smooth_u(s: np.ndarray) -> np.ndarray:
+    """A feedforward [N·m] as steep after the impact as the learned ones (30 ms decay)."""
+    return 1.0 + 4.0 * np.exp(-s / 0.03) + 0.5 * s
+
+
+def _smooth_log(dt: float) -> SimpleNamespace:
+    """One joint, zero error, ticks every ``dt`` applying ``_smooth_u`` of their phase."""
+    t = np.arange(round(1.7 / dt) + 1) * dt
+    cycle = np.searchsorted(SMOOTH_IMPACTS, t, side="left")
+    phase = t - np.concatenate([[0.0], SMOOTH_IMPACTS])[cycle]
+    z = np.zeros((len(t), 1))
+    return SimpleNamespace(t=t, q=z, v=z, q_d=z, v_d=z, tau=_smooth_u(phase)[:, None],
+                           phase=phase, impact_t=SMOOTH_IMPACTS, impact_q=np.zeros((3, 1)),
+                           impact_v_pre=np.zeros((3, 1)), impact_v_post=np.zeros((3, 1)),
+                           cycle_times=np.diff(np.concatenate([[0.0], SMOOTH_IMPACTS])))
+
+
+def test_the_integrals_of_34_are_second_order_in_the_control_period() -> None:
+    """A smooth, steep feedforward sampled by ticks that lag each impact: the applied
+    integral ½ ∫₀^{T_c} (u − u_d)² / β against a 10⁻⁶ s trapezoid of the same function. The
+    error falls as dt² (halving dt divides it by 3.3-3.7 here); holding the first tick's
+    value back to phase 0 with whole-dt grid weights is first order (a ratio of 2.0, and
+    errors 35-110 times larger at these dt)."""
+    ud, beta = 0.7, 2.0
+    lengths = np.diff(np.concatenate([[0.0], SMOOTH_IMPACTS, [1.7]]))
+
+    def exact(length: float) -> float:
+        s = np.linspace(0.0, length, round(length / 1e-6) + 1)
+        y = 0.5 * (_smooth_u(s) - ud) ** 2 / beta
+        return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(s)))
+
+    want = np.array([exact(length) for length in lengths])
+    errors = []
+    for dt in (0.002, 0.001, 0.0005):
+        terms = analysis.feedforward_terms(_Robot(ud), _smooth_log(dt), _Ref(), 0.0, 0.0, beta)
+        np.testing.assert_allclose(terms.reach, lengths, atol=1e-12)
+        errors.append(np.max(np.abs(terms.applied - want)))
+    assert errors[2] < 5e-4 * np.min(want), errors  # the former rule: 1.1e-3, ratio 2
+    assert errors[0] / errors[1] > 3.0 and errors[1] / errors[2] > 3.0, errors
 
 
 def test_beta_weighs_the_integrals_as_its_inverse() -> None:

@@ -54,7 +54,7 @@ def test_reference_conditions_are_reported(table) -> None:  # type: ignore[no-un
 #: after the window past the impact).
 README_STABILITY = {
     ("repetitive", "vertical"): ("3 of 20", "0 of 19", None, None, "0.396", "0.081"),
-    ("repetitive", "horizontal"): ("7 of 19", "1 of 18", None, None, "0.471", "0.112"),
+    ("repetitive", "horizontal"): ("7 of 19", "0 of 18", None, None, "0.471", "0.112"),
     ("pd", "vertical"): ("9 of 19", None, "0.00334", "2.92", "5.814", "0.520"),
     ("pd", "horizontal"): ("2 of 19", None, "0.0158", "0.0984", "1.498", "0.109"),
 }

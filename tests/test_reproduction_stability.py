@@ -2,18 +2,18 @@
 
 The README's "Stability quantities" section gives the per-cycle table of the paper run
 (first 6 and last 3 cycles), the number of cycle starts at which V(t_si⁺) (21) and V2 (34)
-rise, and the one cycle start at which V2 rises (horizontal plane, 1 kHz). Each number is
-recomputed here from a run and compared at the precision printed; the rows are read from
-README.md itself (a missing section fails).
+rise, and how the integrals of (34) are evaluated on the log. Each number is recomputed
+here from a run and compared at the precision printed; the rows are read from README.md
+itself (a missing section fails).
 
 Paper config, repetitive controller, vertical and horizontal: V2 with both integrals falls
-at every cycle start, every cycle, no lag. Measured with the default ``update: causal``: it
-holds at 2 kHz in both planes and at 1 kHz in the vertical plane; at 1 kHz in the
-horizontal plane V2(t_s17⁺) = 1.6304 J after V2(t_s16⁺) = 1.6295 J (+0.00094 J), which
-the strict xfail records (the paper's gains violate (35) on joint 2, so (35)-(38) do not
-guarantee the decrease). That rise sits in the first grid cell of cycle 18, whose first tick
-came 0.13 ms after its impact; over 60 s it stays the only one, and V2 falls at every cycle
-start at 2 and 5 kHz in both planes.
+at every cycle start, every cycle, no lag (default ``update: causal``), at 1 and 2 kHz and,
+over 60 s, at 1, 2 and 5 kHz. The paper's gains violate (35) on joint 2, so (35)-(38) do
+not guarantee it: it is measured. The integrals are evaluated by the second-order rule of
+``impactpb.analysis.lyapunov2``; the first-order rule it replaced (the first tick's value
+held back to phase 0, whole-dt grid weights) shows one rise, at t_s17 (horizontal, 1 kHz),
+and a quadratic end rule changes no sign over 20 s. Both alternatives are applied here by
+replacing the module's end rule and weights, so the README's comparison is recomputed.
 """
 
 from __future__ import annotations
@@ -27,6 +27,7 @@ import numpy as np
 import pytest
 
 from impactpb import analysis, reproduction
+from impactpb.analysis import lyapunov2
 from impactpb.config import load_experiment
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -60,21 +61,59 @@ def _agrees(value: float, printed: str) -> bool:
 
 
 @cache
-def _run(gravity: str, rate: float = 1000.0, duration: float = 20.0) -> tuple[Any, Any]:
+def _run(gravity: str, rate: float = 1000.0, duration: float = 20.0,
+         update: str = "causal") -> tuple[Any, Any]:
     """The built paper experiment (repetitive) in one plane at one rate, and its run."""
     exp = load_experiment(reproduction.PAPER_CONFIG,
                           overrides=[f"robot.gravity={gravity}", f"sim.control_rate={rate:g}",
-                                     f"sim.duration={duration:g}"])
+                                     f"sim.duration={duration:g}",
+                                     f"controller.update={update}"])
     built = exp.build()
     return built, built.run()
 
 
-@cache
-def _table(gravity: str, rate: float = 1000.0, duration: float = 20.0) -> analysis.CycleTable:
-    built, traj = _run(gravity, rate, duration)
+def _cycle_table(gravity: str, rate: float, duration: float,
+                 update: str = "causal") -> analysis.CycleTable:
+    built, traj = _run(gravity, rate, duration, update)
     c = built.controller
     return analysis.cycle_table(built.robot, traj, built.reference, c.kp.matrix,
                                 c.kv.matrix, c.alpha, c.learning_gain.matrix)
+
+
+@cache
+def _table(gravity: str, rate: float = 1000.0, duration: float = 20.0,
+           update: str = "causal") -> analysis.CycleTable:
+    return _cycle_table(gravity, rate, duration, update)
+
+
+def _held_values(phase: np.ndarray, u: np.ndarray, grid: np.ndarray) -> np.ndarray:
+    """The former end rule: the end ticks' values held beyond them."""
+    return np.stack([np.interp(grid, phase, u[:, j]) for j in range(u.shape[1])], axis=1)
+
+
+def _whole_cells(grid: np.ndarray, end: float) -> np.ndarray:
+    """The former weights: dt at every grid point of [0, end]."""
+    return np.where(grid <= end + 1e-12, grid[1] - grid[0], 0.0)
+
+
+def _quadratic_values(phase: np.ndarray, u: np.ndarray, grid: np.ndarray) -> np.ndarray:
+    """A third-order end rule: quadratic extrapolation from the three end ticks."""
+    out = _held_values(phase, u, grid)
+    if len(phase) < 3:
+        return out
+    for ticks, side in (([0, 1, 2], grid < phase[0]), ([-1, -2, -3], grid > phase[-1])):
+        x, g = phase[ticks], grid[side]
+        out[side] = 0.0
+        for a in range(3):  # Lagrange basis of tick a
+            b, c = (m for m in range(3) if m != a)
+            basis = (g - x[b]) * (g - x[c]) / ((x[a] - x[b]) * (x[a] - x[c]))
+            out[side] += basis[:, None] * u[ticks[a]]
+    return out
+
+
+def _v2_changes(table: analysis.CycleTable) -> np.ndarray:
+    """V2 at each cycle start minus V2 at the one before [J]."""
+    return np.diff(_v2_at_cycle_starts(table))
 
 
 def test_the_per_cycle_table_of_the_readme() -> None:
@@ -97,7 +136,7 @@ def test_the_per_cycle_table_of_the_readme() -> None:
             assert ms and _agrees(1000 * r.feedforward_peak_phase, ms.group(1))
         assert _agrees(r.desired_peak, cells[8])
     assert _agrees(table.v_initial, "20.97") and table.v2_initial is not None
-    assert _agrees(table.v2_initial, "39.98")
+    assert _agrees(table.v2_initial, "39.93")
 
 
 @pytest.mark.parametrize("run", ["vertical, 1 kHz", "horizontal, 1 kHz", "vertical, 2 kHz",
@@ -110,22 +149,49 @@ def test_rises_of_v_and_v2_as_the_readme_counts(run: str) -> None:
         _readme_counts()[run]
 
 
-def test_the_one_rise_of_v2_horizontal_1khz() -> None:
-    """The README: V2(t_s17⁺) = 1.6304 J after V2(t_s16⁺) = 1.6295 J (+0.00094 J)."""
-    v2 = np.array([_table(HORIZONTAL).v2_initial]
-                  + [r.v2_post for r in _table(HORIZONTAL).rows], dtype=float)
-    up = np.flatnonzero(np.diff(v2) > 0) + 1
+def test_v2_decrease_per_cycle_at_1khz() -> None:
+    """The README: at 1 kHz V2 falls by at least 0.011 J (vertical) and 0.017 J
+    (horizontal) per cycle."""
+    assert _agrees(-_v2_changes(_table(VERTICAL)).max(), "0.011")
+    assert _agrees(-_v2_changes(_table(HORIZONTAL)).max(), "0.017")
+
+
+def test_the_first_order_rule_shows_one_rise_horizontal_1khz(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The README: under the first-order rule V2(t_s17⁺) = 1.6304 J after V2(t_s16⁺) =
+    1.6295 J (+0.00094 J), the only rise; the vertical run keeps none."""
+    monkeypatch.setattr(lyapunov2, "_grid_values", _held_values)
+    monkeypatch.setattr(lyapunov2, "_trapezoid_weights", _whole_cells)
+    v2 = _v2_at_cycle_starts(_cycle_table(HORIZONTAL, 1000.0, 20.0))
+    up = np.flatnonzero(np.diff(v2) >= 0) + 1
     assert up.tolist() == [17]
     assert _agrees(v2[17], "1.6304") and _agrees(v2[16], "1.6295")
     assert _agrees(v2[17] - v2[16], "0.00094")
+    assert np.all(_v2_changes(_cycle_table(VERTICAL, 1000.0, 20.0)) < 0.0)
 
 
-def test_the_rise_of_v2_sits_in_the_first_millisecond_of_cycle_18() -> None:
+@pytest.mark.parametrize(("gravity", "printed"), [(VERTICAL, "0.0037"), (HORIZONTAL, "0.0081")])
+def test_a_quadratic_end_rule_changes_no_sign_at_1khz(
+    monkeypatch: pytest.MonkeyPatch, gravity: str, printed: str
+) -> None:
+    """The README: a quadratic end rule changes V2's decrease per cycle by at most 0.0037 J
+    (vertical) and 0.0081 J (horizontal) at 1 kHz, and changes no sign."""
+    linear = _v2_changes(_table(gravity))
+    monkeypatch.setattr(lyapunov2, "_grid_values", _quadratic_values)
+    quadratic = _v2_changes(_cycle_table(gravity, 1000.0, 20.0))
+    assert np.all(quadratic < 0.0) and np.all(linear < 0.0)
+    assert _agrees(float(np.max(np.abs(quadratic - linear))), printed)
+
+
+def test_the_first_order_rise_sits_in_the_first_millisecond_of_cycle_18() -> None:
     """The README: cycle 18's first tick came 0.13 ms after its impact (0.80-0.95 ms in the
-    three cycles before), and the grid point s = 0 adds +0.0094 J to the applied integral
-    of (34) while the rest of the cycle removes 0.0089 J (recomputed here from the log:
-    the feedforward u = τ + Kv Δq̇ + Kp Δq at the ticks, linearly interpolated onto the
-    grid k·dt, ½ Δuᵀ β⁻¹ Δu · dt per grid point)."""
+    three cycles before), and under the first-order rule the grid point s = 0 adds +0.0094 J
+    to the applied integral of (34) while the rest of the cycle removes 0.0089 J; the
+    feedforward of joint 2 falls 3.0 N·m per ms after the impact of cycle 17 (recomputed
+    here from the log: the feedforward u = τ + Kv Δq̇ + Kp Δq at the ticks, linearly
+    interpolated onto the grid k·dt and held beyond the end ticks, ½ Δuᵀ β⁻¹ Δu · dt per
+    grid point)."""
     built, traj = _run(HORIZONTAL)
     c, robot, ref = built.controller, built.robot, built.reference
     ticks = np.asarray(traj.kind) == 0
@@ -152,25 +218,48 @@ def test_the_rise_of_v2_sits_in_the_first_millisecond_of_cycle_18() -> None:
     assert _agrees(min(before), "0.80") and _agrees(max(before), "0.95")
     change = first[18][1] - first[17][1]
     assert _agrees(change[0], "0.0094") and _agrees(change[1:].sum(), "-0.0089")
+    rows = np.flatnonzero((t > starts[16]) & (t <= starts[17]))[:2]  # cycle 17's first ticks
+    assert _agrees(float(np.diff(u[rows, 1])[0] / np.diff(t[rows])[0]) / 1000, "3.0")
 
 
-@pytest.mark.parametrize(("gravity", "rate", "rises"), [
-    pytest.param(VERTICAL, 1000.0, [], id="vertical-1kHz"),
-    pytest.param(HORIZONTAL, 1000.0, [17], id="horizontal-1kHz"),
-    pytest.param(VERTICAL, 2000.0, [], id="vertical-2kHz"),
-    pytest.param(HORIZONTAL, 2000.0, [], id="horizontal-2kHz"),
-    pytest.param(VERTICAL, 5000.0, [], id="vertical-5kHz"),
-    pytest.param(HORIZONTAL, 5000.0, [], id="horizontal-5kHz"),
-])
-def test_v2_over_60_s_as_the_readme_says(gravity: str, rate: float, rises: list[int]) -> None:
+RUNS_60_S = [(g, r) for r in (1000.0, 2000.0, 5000.0) for g in (VERTICAL, HORIZONTAL)]
+
+
+@pytest.mark.parametrize(("gravity", "rate"), RUNS_60_S)
+def test_v2_over_60_s_as_the_readme_says(gravity: str, rate: float) -> None:
     """The README: over 60 s V2 falls at every one of the 59 (vertical) and 58 (horizontal)
-    cycle starts at 2 and 5 kHz, and at 1 kHz the rise at t_s17 (horizontal) stays the only
-    one."""
+    cycle starts at 1, 2 and 5 kHz."""
     table = _table(gravity, rate, 60.0)
     v2 = _v2_at_cycle_starts(table)
     assert table.v2_compared == (59 if gravity == VERTICAL else 58) == v2.size - 1
-    assert (np.flatnonzero(np.diff(v2) >= 0.0) + 1).tolist() == rises
-    assert table.v2_rises == len(rises)
+    assert (np.flatnonzero(np.diff(v2) >= 0.0) + 1).tolist() == []
+    assert table.v2_rises == 0
+
+
+def test_late_in_60_s_the_decrease_meets_the_end_rule_uncertainty(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The README: late in the 60 s runs V2's decrease per cycle is down to 0.0007-0.0027 J,
+    and the quadratic end rule finds one rise, +0.00006 J at cycle start 45 of the vertical
+    2 kHz run."""
+    least = [float(-_v2_changes(_table(g, r, 60.0)).max()) for g, r in RUNS_60_S]
+    assert _agrees(min(least), "0.0007") and _agrees(max(least), "0.0027")
+    monkeypatch.setattr(lyapunov2, "_grid_values", _quadratic_values)
+    change = _v2_changes(_cycle_table(VERTICAL, 2000.0, 60.0))
+    assert (np.flatnonzero(change >= 0.0) + 1).tolist() == [45]
+    assert _agrees(float(change[44]), "0.00006")
+
+
+@pytest.mark.parametrize(("gravity", "count"), [(VERTICAL, "3 of 19"), (HORIZONTAL, "6 of 18")])
+def test_the_literal_law_v2_rises(gravity: str, count: str) -> None:
+    """The README: with the literal law (33) V2 rises at 3 of 19 (vertical) and 6 of 18
+    (horizontal) cycle starts at 1 kHz, by up to 0.097 J (the larger of the two runs)."""
+    table = _table(gravity, 1000.0, 20.0, "literal")
+    assert f"{table.v2_rises} of {table.v2_compared}" == count
+    if gravity == VERTICAL:
+        top = max(float(_v2_changes(_table(g, 1000.0, 20.0, "literal")).max())
+                  for g in (VERTICAL, HORIZONTAL))
+        assert _agrees(top, "0.097")
 
 
 def _v2_at_cycle_starts(table: analysis.CycleTable) -> np.ndarray:
@@ -180,8 +269,7 @@ def _v2_at_cycle_starts(table: analysis.CycleTable) -> np.ndarray:
 
 @pytest.mark.parametrize(("gravity", "rate"), [
     pytest.param(VERTICAL, 1000.0, id="vertical-1kHz"),
-    pytest.param(HORIZONTAL, 1000.0, id="horizontal-1kHz", marks=pytest.mark.xfail(
-        strict=True, reason="measured: V2(t_s17+) = 1.6304 J > V2(t_s16+) = 1.6295 J")),
+    pytest.param(HORIZONTAL, 1000.0, id="horizontal-1kHz"),
     pytest.param(VERTICAL, 2000.0, id="vertical-2kHz"),
     pytest.param(HORIZONTAL, 2000.0, id="horizontal-2kHz"),
 ])

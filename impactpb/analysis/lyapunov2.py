@@ -23,10 +23,22 @@ of ``τ``. At the start of cycle ``c`` (``t = t_s(c−1)⁺``) this module evalu
 The feedforward applied is recovered at the control ticks from the logged torque
 (:func:`~impactpb.analysis.feedforward.feedforward_from_log`), so it is wrong where the
 torque was saturated (``controller.torque_limit``). Phases are sampled on the grid
-``k·dt`` of the control period ``dt`` over ``[0, Td + Ts]`` (as the memory stores them);
-a cycle's ticks are interpolated linearly onto the grid, and the integrals are grid sums
-× dt. :func:`feedforward_terms` gives both per cycle; :func:`lyapunov_v2` gives V2(t) at
-every log row (the first integral over the logged feedforward of the next T_i seconds,
+``k·dt`` of the control period ``dt`` over ``[0, Td + Ts]`` (as the memory stores them).
+
+Quadrature (second order in ``dt``): a cycle's ticks are interpolated linearly onto the
+grid, and *extrapolated* linearly from its first (last) two ticks onto the grid points
+between the impact and its first tick (its last tick and its end); the integrals are
+trapezoid sums over the grid points, plus the partial cell from the last grid point to
+the end of the range (``T_c``, or ``Td + Ts``). Both choices matter at the ends of a
+cycle, where the learned feedforward is steep just after the impact and the first tick
+falls anywhere in ``(0, dt]`` after it: holding the first tick's value back to phase 0
+and weighing grid point 0 by a whole ``dt`` would be a first-order error, of order
+``dt · |u'| · |Δu|`` per cycle end, that changes from cycle to cycle with the tick's
+offset from the impact; at 1 kHz on the paper run it is as large as V2's decrease per
+cycle (README, "Stability quantities").
+
+:func:`feedforward_terms` gives both integrals per cycle; :func:`lyapunov_v2` gives V2(t)
+at every log row (the first integral over the logged feedforward of the next T_i seconds,
 the second, constant within a cycle, from :func:`feedforward_terms`).
 """
 
@@ -121,10 +133,37 @@ def _cycles(traj: TrajectoryLike) -> tuple[FloatArray, FloatArray, FloatArray]:
 
 
 def _grid_values(phase: FloatArray, u: FloatArray, grid: FloatArray) -> FloatArray:
-    """The ticks' feedforward ``u`` (J, n) at ``phase`` (J,) interpolated on ``grid``."""
+    """The ticks' feedforward ``u`` (J, n) at ``phase`` (J,) (increasing) on ``grid``.
+
+    Linear interpolation between the ticks and linear extrapolation from the two end ticks
+    beyond them (module docstring); one tick gives its value everywhere, none gives 0.
+    """
     if len(phase) == 0:
         return np.zeros((len(grid), u.shape[1]))
-    return np.stack([np.interp(grid, phase, u[:, j]) for j in range(u.shape[1])], axis=1)
+    out = np.stack([np.interp(grid, phase, u[:, j]) for j in range(u.shape[1])], axis=1)
+    if len(phase) >= 2:
+        for end, inner, side in ((0, 1, grid < phase[0]), (-1, -2, grid > phase[-1])):
+            slope = (u[end] - u[inner]) / (phase[end] - phase[inner])
+            out[side] = u[end] + (grid[side] - phase[end])[:, None] * slope
+    return out
+
+
+def _trapezoid_weights(grid: FloatArray, end: float) -> FloatArray:
+    """Weights [s] of ∫₀^end f on ``grid`` (``k·dt``, increasing).
+
+    The trapezoid rule over the grid points ``≤ end``, plus the partial cell to ``end`` at
+    the last one's value; 0 beyond ``end``. Exact for constants; second order for smooth f.
+    """
+    w = np.zeros(len(grid))
+    last = int(np.searchsorted(grid, end + 1e-12, side="right")) - 1
+    if last < 0:
+        return w
+    if last > 0:
+        cells = np.diff(grid[: last + 1])
+        w[:last] += 0.5 * cells
+        w[1 : last + 1] += 0.5 * cells
+    w[last] += max(end - float(grid[last]), 0.0)
+    return w
 
 
 def _weighted(du: FloatArray, w: FloatArray) -> FloatArray:
@@ -140,11 +179,12 @@ def _control_period(t: FloatArray) -> float:
 
 
 def _stored_sums(power: FloatArray, masks: np.ndarray[Any, Any], zero: FloatArray,
-                 dt: float) -> FloatArray:
-    """Grid sum × dt of the memory's weight at each cycle start (module docstring).
+                 weights: FloatArray) -> FloatArray:
+    """The second integral: the memory's weight at each cycle start (module docstring).
 
     ``power`` (C, G): each cycle's weight on the grid; ``masks`` (C, G): the phases it
-    reached; ``zero`` (G,): the weight of an empty memory (``½ u_dᵀ β⁻¹ u_d``).
+    reached; ``zero`` (G,): the weight of an empty memory (``½ u_dᵀ β⁻¹ u_d``);
+    ``weights`` (G,): the quadrature weights of ``[0, Td + Ts]`` [s].
     """
     count = len(power)
     past = np.empty_like(power)
@@ -156,7 +196,7 @@ def _stored_sums(power: FloatArray, masks: np.ndarray[Any, Any], zero: FloatArra
     future = np.full(power.shape[1], np.nan)
     for c in range(count - 1, -1, -1):  # the earliest cycle from c on that reaches σ
         future = np.where(masks[c], power[c], future)
-        out[c] = float(np.sum(np.where(np.isnan(future), past[c], future))) * dt
+        out[c] = float(np.sum(np.where(np.isnan(future), past[c], future) * weights))
     return out
 
 
@@ -199,20 +239,23 @@ def feedforward_terms(
     count = len(starts)
     power = np.zeros((count, len(grid)))
     masks = np.zeros((count, len(grid)), dtype=bool)
+    weights = np.zeros((count, len(grid)))
     peak, peak_phase, peak_time, desired_peak = (np.full(count, np.nan) for _ in range(4))
     cycle = np.searchsorted(starts, t, side="left") - 1  # a tick at t_si is still cycle i
     for c in range(count):
         rows = np.flatnonzero(cycle == c)
         phase = t[rows] - starts[c]
-        masks[c] = grid <= min(ends[c] - starts[c], horizon) + 1e-12
+        reach = min(ends[c] - starts[c], horizon)
+        masks[c] = grid <= reach + 1e-12
+        weights[c] = _trapezoid_weights(grid, reach)
         power[c] = _weighted(_grid_values(phase, u[rows], grid) - u_d, w)
         if rows.size:
             k = int(np.argmax(np.max(np.abs(u[rows]), axis=1)))
             peak[c] = float(np.max(np.abs(u[rows[k]])))
             peak_phase[c], peak_time[c] = float(phase[k]), float(t[rows[k]])
         desired_peak[c] = float(np.max(np.abs(u_d[masks[c]]))) if masks[c].any() else np.nan
-    applied = np.sum(np.where(masks, power, 0.0), axis=1) * dt
-    stored = _stored_sums(power, masks, _weighted(-u_d, w), dt)
+    applied = np.sum(np.where(masks, power, 0.0) * weights, axis=1)
+    stored = _stored_sums(power, masks, _weighted(-u_d, w), _trapezoid_weights(grid, horizon))
     return FeedforwardTerms(starts, ends - starts, complete.astype(bool), applied, stored,
                             peak, peak_phase, peak_time, desired_peak, dt)
 
