@@ -6,7 +6,11 @@ Cases, all measured in one run on this machine:
   substep, PD (20) and repetitive (32)-(33) controllers), B = 1: µs per RK4 step against
   the floor ``4 × t(pin.aba)``;
 - (b) B = 1024 variants (random gains and initial errors, :mod:`variants`): µs per
-  robot-step against the batched floor ``4 × t(pin.abaInParallel at B = 1024) / 1024``;
+  robot-step against the batched floor ``4 × t(pin.abaInParallel at B = 1024) / 1024``.
+  The per-robot gains make it a user-written controller, so it runs the Python tick loop;
+  (b′) is the batch impactpb itself builds (``batch:`` configs and sweeps vary the initial
+  state only): the shipped PassivityPD with the paper's gains and the same random initial
+  errors, whose ticks the kernel runs (``RobotKernel.run_ticks``);
 - (c) MuJoCo loading the same URDF with a wall, the same PD in a Python loop, RK4 and
   Euler (:mod:`mujoco_baseline`);
 - (d) growth: (a) and (b) for the 2-link, UR5 and Panda (n = 2, 6, 7) and
@@ -228,9 +232,10 @@ def get_robot(api: SimpleNamespace, name: str) -> Any:
 
 def paper_case(
     api: SimpleNamespace, controller: str = "pd", batch: int = 1, threads: int | None = None,
-    seed: int = 0,
+    seed: int = 0, shipped: bool = False,
 ) -> Case:
-    """Case (a) (``batch == 1``, the paper's gains and errors) or (b) (random variants)."""
+    """Case (a) (``batch == 1``, the paper's gains and errors), (b) (random variants) or,
+    with ``shipped``, (b′) (the paper's gains, random initial errors)."""
     robot = get_robot(api, "2link")
     surface = api.Plane(point=paper.WALL_POINT, normal=paper.WALL_NORMAL)
     params = paper.paper_reference(paper.load_2link())
@@ -243,11 +248,15 @@ def paper_case(
     else:
         var = variants.make_variants(batch, seed)
         kv, kp, dq, ddq = var.kv, var.kp, var.dq, var.ddq
+        if shipped:
+            kv, kp = np.array(paper.KV), np.array(paper.KP)
 
     def make(duration: float) -> tuple[Any, ...]:
         plant = api.Plant(robot, surface, paper.RESTITUTION)
-        if batch > 1:
-            ctrl: Any = variants.PerRobotPD(kv, kp)
+        if batch > 1 and shipped:
+            ctrl: Any = api.PassivityPD(kv, kp)
+        elif batch > 1:
+            ctrl = variants.PerRobotPD(kv, kp)
         elif controller == "pd":
             ctrl = api.PassivityPD(kv, kp)
         else:
@@ -260,7 +269,9 @@ def paper_case(
         )
         return plant, ctrl, reference, initial, settings
 
-    label = f"(a) paper, {controller}" if batch == 1 else f"(b) paper variants, pd B={batch}"
+    label = (f"(a) paper, {controller}" if batch == 1 else
+             f"(b′) paper gains, random errors, shipped pd B={batch}" if shipped else
+             f"(b) paper variants, pd B={batch}")
     if batch > 1 and threads is not None:
         label += f", threads={threads}"
     return Case(label, "2link", 2, batch, make, threads)
@@ -715,10 +726,18 @@ def run(preset: Preset, out_path: Path = RESULTS) -> dict[str, Any]:
             job.case.label = label
             ours[th] = job
             jobs[f"ours_{th}"] = job
+    shipped_job, shipped_row = make_ours(
+        "(b′)", build(lambda a: paper_case(a, "pd", preset.batch, default_th, shipped=True)),
+        preset.sim_b, preset.warmup,
+    )
+    if shipped_job is not None:
+        jobs["shipped"] = shipped_job
     samples = interleave(jobs, preset.reps_b, budget)
     floor_b = record_floors(res, "2link", preset.batch, samples)
     for th, job in ours.items():
         by_threads[th] = _with_floor(job.row(samples[f"ours_{th}"]), floor_b)
+    res["batch_shipped"] = (shipped_row if shipped_job is None
+                            else _with_floor(shipped_job.row(samples["shipped"]), floor_b))
     res["batch_default_threads"] = default_th
     res["batch_by_threads"] = {str(th): row for th, row in by_threads.items()}
     res["batch"] = by_threads[default_th or 1]
@@ -767,6 +786,7 @@ def run(preset: Preset, out_path: Path = RESULTS) -> dict[str, Any]:
             "single_ratio_to_floor": res["single"]["pd"].get("ratio_to_floor"),
             "experiment_ratio_to_floor": res["experiment"].get("ratio_to_floor"),
             "batch_ratio_to_floor": res["batch"].get("ratio_to_floor"),
+            "batch_shipped_ratio_to_floor": res["batch_shipped"].get("ratio_to_floor"),
             "batch_ratio_to_same_threads_floor": res["batch"].get(
                 "ratio_to_same_threads_floor"
             ),
@@ -825,6 +845,7 @@ def table(res: dict[str, Any]) -> str:
     rows = [
         *res["single"].values(),
         *res["batch_by_threads"].values(),
+        res["batch_shipped"],
         *res.get("growth", {}).get("rows", []),
     ]
     for r in rows:
@@ -841,7 +862,8 @@ def table(res: dict[str, Any]) -> str:
     lines.append(
         f"single_ratio_to_floor = {_fmt(res['single_ratio_to_floor'])}, "
         f"batch_ratio_to_floor (B={res['preset']['batch']}) = "
-        f"{_fmt(res['batch_ratio_to_floor'])}, "
+        f"{_fmt(res['batch_ratio_to_floor'])} (shipped pd: "
+        f"{_fmt(res['batch_shipped_ratio_to_floor'])}), "
         f"mujoco_ratio (ours / MuJoCo RK4) = {_fmt(res['mujoco_ratio'])}; "
         f"load {res['loadavg_start']} → {res['loadavg_end']}"
     )

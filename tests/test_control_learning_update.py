@@ -215,7 +215,7 @@ def _learning_on_a_mass(update: str, cycles: int = 20) -> list[float]:
     ctrl = RepetitiveController([kv], [kp], alpha=alpha, beta=beta, dt=dt, horizon=0.4,
                                 update=update, filter="none")
     ctrl.reset(1)
-    memory = ctrl.cycle_memory.robot_buffers[0]
+    memory = ctrl.cycle_memory.buffers[0][0]
     memory[:, 0] = 1e-3 * (-1.0) ** np.arange(memory.shape[0])
     out = [_nyquist(memory[20:280])]
     zero = np.zeros((1, 1))
@@ -245,7 +245,7 @@ def test_literal_update_grows_the_nyquist_mode_and_causal_damps_it() -> None:
 def test_leakage_scales_the_updated_stretch() -> None:
     dt = 0.01
     mem = CycleMemory(1, dt, 1.0, update="literal", filter="none", leakage=0.25)
-    mem.robot_buffers[0][:] = 1.0
+    mem.buffers[0][:] = 1.0
     phases = np.arange(40) * dt
     _commit_cycle(mem, phases, np.zeros((40, 1)), 0.395)
     np.testing.assert_array_equal(mem.memory[0, :40, 0], 0.75)  # grid points <= T

@@ -102,7 +102,7 @@ def test_beta_rejections() -> None:
 def test_native_ticks_take_scalar_beta_only() -> None:
     built = load_experiment("paper_2link").build()
     settings = SimSettings(duration=1.0, control_rate=1000)
-    args = (built.reference, built.surface, 2, 1)
+    args = (built.reference, built.surface, 2)
     assert native_plan(settings, built.controller, *args) is not None
     vector = RepetitiveController([5.0, 2.0], [25.0, 4.0], 5.0, [1.0, 0.5], 1e-3, 1.3)
     assert native_plan(settings, vector, *args) is None

@@ -63,7 +63,7 @@ def test_an_empty_plant_section_changes_nothing_bit_for_bit() -> None:
 
 def test_native_ticks_are_refused_for_a_perturbed_plant() -> None:
     b = _built()
-    args = (b.settings, b.controller, b.reference, b.surface, 2, 1)
+    args = (b.settings, b.controller, b.reference, b.surface, 2)
     assert native_plan(*args) is not None
     assert native_plan(*args, perturbed=True) is None
 

@@ -1,5 +1,6 @@
 """Native ticks (``SimSettings.native_ticks``): the compiled tick loop of the shipped PD and
-repetitive controllers with the cubic reference on a plane reproduces the Python loop."""
+repetitive controllers with the cubic reference on a plane reproduces the Python loop, for a
+single run and for a batch."""
 
 from __future__ import annotations
 
@@ -32,13 +33,23 @@ def _run(
     """The run of ``b`` with the native ticks on or off; fresh controller state each time."""
     controller = changes.pop("controller", None) or b.controller
     plant = changes.pop("plant", None) or b.plant
+    initial = changes.pop("initial", None) or b.initial
     settings = dataclasses.replace(b.settings, native_ticks=native, **changes)
     seen: list[tuple[float, int]] = []
     traj = simulate(
-        plant, controller, b.reference, b.initial, settings,
+        plant, controller, b.reference, initial, settings,
         progress=lambda t, k: seen.append((t, k)),
     )
     return traj, controller, seen
+
+
+def _spread(b: BuiltExperiment, batch: int, seed: int = 0) -> InitialState:
+    """``batch`` initial states around the config's: ±0.05 rad, ±0.5 rad/s."""
+    rng = np.random.default_rng(seed)
+    q = np.asarray(b.initial.q, dtype=float).reshape(1, -1)
+    v = np.asarray(b.initial.v, dtype=float).reshape(1, -1)
+    return InitialState(q + rng.uniform(-0.05, 0.05, (batch, q.shape[1])),
+                        v + rng.uniform(-0.5, 0.5, (batch, q.shape[1])))
 
 
 def _assert_agree(a: Trajectory, b: Trajectory) -> None:
@@ -119,6 +130,54 @@ def test_native_ticks_with_log_every_and_a_batch_of_one() -> None:
     fast, slow = _run(batch, True)[0], _run(batch, False)[0]
     for name in ("q", "v", "tau", "impact_t"):
         np.testing.assert_allclose(getattr(fast, name), getattr(slow, name), rtol=0, atol=TOL)
+
+
+@pytest.mark.parametrize(("name", "threads"), [("paper_2link", 2), ("paper_2link_pd", 1)])
+def test_native_ticks_reproduce_the_python_loop_in_a_batch(
+    name: str, threads: int, kernel_calls: list[tuple[int, int]]
+) -> None:
+    """Twelve robots from spread initial states: the same rows, impacts, memory and step
+    counts as the Python loop; and each robot's run is its run alone."""
+    b = _built(name, 3.0)
+    spread = _spread(b, 12)
+    fast, controller, seen_fast = _run(b, True, initial=spread, threads=threads)
+    memory = np.array(getattr(controller, "memory", np.zeros(1)))
+    assert sum(e - k for k, e in kernel_calls) > 1000
+    kernel_calls.clear()
+    slow, controller, seen_slow = _run(b, False, initial=spread, threads=threads)
+    assert not kernel_calls
+    assert int(np.sum(fast.impact_count)) == int(np.sum(slow.impact_count)) >= 24
+    _assert_agree(fast, slow)
+    assert seen_fast == seen_slow
+    assert fast.meta["steps"] == slow.meta["steps"]
+    assert fast.meta["event_steps"] == slow.meta["event_steps"]
+    if hasattr(controller, "memory"):
+        assert np.abs(memory).max() > 0.0
+        np.testing.assert_allclose(memory, controller.memory, rtol=0, atol=TOL)
+    alone = InitialState(spread.q[5], spread.v[5])
+    one = _run(b, True, initial=alone)[0]
+    for field in ("q", "v", "tau", "impact_t"):
+        x = np.asarray(getattr(fast.robot(5), field))
+        y = np.asarray(getattr(one, field))
+        if field != "impact_t":  # the single layout also has event rows
+            y = y[np.asarray(one.kind) == 0]
+        np.testing.assert_array_equal(x, y, err_msg=field)
+
+
+def test_a_batch_with_sustained_contact_reproduces_the_python_loop(
+    kernel_calls: list[tuple[int, int]],
+) -> None:
+    """Plastic impacts (e = 0) bring robots into sustained contact, where the ticks go back to
+    Python while any robot is in contact: the same run as the Python loop throughout."""
+    b = ipb.load_experiment("paper_2link_pd", overrides=["sim.duration=3",
+                                                         "impact.restitution=0"]).build()
+    spread = _spread(b, 6, seed=1)
+    fast = _run(b, True, initial=spread)[0]
+    assert kernel_calls
+    slow = _run(b, False, initial=spread)[0]
+    assert fast.contact_start.size > 0 and np.array_equal(fast.contact_start,
+                                                          slow.contact_start)
+    _assert_agree(fast, slow)
 
 
 def test_ineligible_runs_use_the_python_loop(kernel_calls: list[tuple[int, int]]) -> None:

@@ -178,16 +178,17 @@ class CycleMemory:
         return self._grid
 
     @property
-    def robot_buffers(self) -> tuple[NDArray[Any], ...]:
-        """The live (writable) buffers of robot 0, for the simulator's native ticks.
+    def buffers(self) -> tuple[NDArray[Any], ...]:
+        """The live (writable) buffers of all robots, for the simulator's native ticks.
 
-        ``(memory (K, n), record (K, n), record_phase (K,), recorded (K,) bool,
-        anchor (1,), last (1,) intp)``: what :meth:`locate_one` and the B = 1 path of
-        :meth:`RepetitiveController.torque` read and write. A caller writing them must
-        follow those rules exactly (the simulator's compiled ticks do, see
-        :mod:`impactpb.sim.kernel`); valid until the next :meth:`reset`.
+        ``(memory (B, K, n), record (B, K, n), record_phase (B, K), recorded (B, K) bool,
+        anchor (B,), last (B,) intp)``: what :meth:`locate`, :meth:`read` and :meth:`record`
+        read and write. A caller writing them must follow those rules exactly (the
+        simulator's compiled ticks do, see :mod:`impactpb.sim.kernel`); valid until the
+        next :meth:`reset`.
         """
-        return (*self._one, self._anchor, self._last)
+        return (self._memory, self._record, self._record_phase, self._recorded,
+                self._anchor, self._last)
 
     @property
     def memory(self) -> FloatArray:

@@ -208,7 +208,7 @@ class RepetitiveController(BaseController):
         """Eqs. (32)-(33) for one robot at the phase ``s0`` [s], errors ``(1, n)``.
 
         Reads and writes the memory's row views of robot 0 directly (the lean path
-        the simulator's compiled ticks reproduce, see :attr:`CycleMemory.robot_buffers`).
+        the simulator's compiled ticks reproduce, see :attr:`CycleMemory.buffers`).
         """
         mem = self.cycle_memory
         k1 = mem.locate_one(s0)

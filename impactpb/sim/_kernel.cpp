@@ -52,6 +52,7 @@ using Out = nb::ndarray<double, nb::c_contig, nb::device::cpu>;
 using OutBool = nb::ndarray<bool, nb::c_contig, nb::device::cpu>;
 using OutInt = nb::ndarray<int64_t, nb::c_contig, nb::device::cpu>;
 using OutKind = nb::ndarray<int8_t, nb::c_contig, nb::device::cpu>;
+using InBool = nb::ndarray<const bool, nb::c_contig, nb::device::cpu>;
 using Vec = Eigen::VectorXd;
 using Mat = Eigen::MatrixXd;
 using CRow = Eigen::Map<const Vec>;
@@ -73,6 +74,16 @@ void check_shape(const char* name, const A& a, size_t rows, size_t cols, const c
   throw nb::value_error((std::string(name) + ": expected shape " + what + " = (" +
                          std::to_string(rows) + ", " + std::to_string(cols) + "), got " +
                          shape_str(a)).c_str());
+}
+
+// ValueError "memory: expected shape (B, K, n) = (4, 1301, 2), got ..." unless a is (d0, d1, d2).
+template <class A>
+void check_shape3(const char* name, const A& a, size_t d0, size_t d1, size_t d2,
+                  const char* what) {
+  if (a.ndim() == 3 && a.shape(0) == d0 && a.shape(1) == d1 && a.shape(2) == d2) return;
+  throw nb::value_error((std::string(name) + ": expected shape " + what + " = (" +
+                         std::to_string(d0) + ", " + std::to_string(d1) + ", " +
+                         std::to_string(d2) + "), got " + shape_str(a)).c_str());
 }
 
 // ValueError unless the memory of output `out` is disjoint from that of array `in`.
@@ -149,8 +160,8 @@ Vec to_vec(const char* name, const In& a, size_t size) {
 // The constants of a run of native ticks (Kernel.run_ticks): the digital clock and event
 // thresholds of SimSettings, the PD gains of eq. (20) (diagonal), the cubic reference of
 // Section V (CubicImpactReference, held beyond its duration), the plane f = nᵀ(x − p) and,
-// for the repetitive controller (32)-(33), the live numpy buffers of its CycleMemory
-// (robot 0), which the ticks read and write exactly as RepetitiveController's B = 1 path.
+// for the repetitive controller (32)-(33), the live numpy buffers of its CycleMemory (all
+// B robots), which the ticks read and write exactly as RepetitiveController.torque does.
 class TickPlan {
  public:
   TickPlan(int n, double dt, double duration, long ticks, long log_every, double dip_margin,
@@ -178,14 +189,16 @@ class TickPlan {
   void set_memory(double alpha_, double beta_, double mem_dt_, double horizon_, Out memory_,
                   Out record_, Out record_phase_, OutBool recorded_, Out anchor_,
                   OutInt last_) {
-    const size_t K = memory_.ndim() == 2 ? memory_.shape(0) : 0;
-    check_shape("memory", memory_, K, n, "(K, n)");
-    check_shape("record", record_, K, n, "(K, n)");
-    check_vector("record_phase", record_phase_, K);
-    check_vector("recorded", recorded_, K);
-    check_vector("anchor", anchor_, 1);
-    check_vector("last", last_, 1);
+    const size_t B = memory_.ndim() == 3 ? memory_.shape(0) : 0;
+    const size_t K = memory_.ndim() == 3 ? memory_.shape(1) : 0;
+    check_shape3("memory", memory_, B, K, n, "(B, K, n)");
+    check_shape3("record", record_, B, K, n, "(B, K, n)");
+    check_shape("record_phase", record_phase_, B, K, "(B, K)");
+    check_shape("recorded", recorded_, B, K, "(B, K)");
+    check_vector("anchor", anchor_, B);
+    check_vector("last", last_, B);
     learn = true;
+    robots = static_cast<long>(B);
     alpha = alpha_;
     nbeta = -beta_;
     mem_dt = mem_dt_;
@@ -212,10 +225,10 @@ class TickPlan {
     }
   }
 
-  // CycleMemory.locate_one: cycle-anchored nearest index, -1 off the grid.
-  long locate(double s) const {
-    double& a0 = anchor.data()[0];
-    int64_t& last_k = last.data()[0];
+  // CycleMemory.locate of robot b: cycle-anchored nearest index, -1 off the grid.
+  long locate(size_t b, double s) const {
+    double& a0 = anchor.data()[b];
+    int64_t& last_k = last.data()[b];
     if (!(std::isfinite(s) && s <= horizon)) {
       if (std::isnan(a0) && std::isfinite(s)) a0 = s - std::nearbyint(s / mem_dt) * mem_dt;
       last_k = -1;
@@ -232,23 +245,24 @@ class TickPlan {
     return idx;
   }
 
-  // τ of PassivityPD._torque (diagonal gains), or of RepetitiveController._torque's B = 1
-  // path with its record writes: the same float operations in the same order.
-  void torque(double s, const double* q, const double* v, const double* qd, const double* vd,
-              double* tau) const {
+  // τ of robot b by PassivityPD._torque (diagonal gains), or by RepetitiveController._torque
+  // with its record writes: the same float operations in the same order.
+  void torque(size_t b, double s, const double* q, const double* v, const double* qd,
+              const double* vd, double* tau) const {
     for (int i = 0; i < n; ++i) {
       tau[i] = (v[i] - vd[i]) * nkv[i];
       const double dq = (q[i] - qd[i]) * nkp[i];
       tau[i] += dq;
     }
     if (!learn) return;
-    const long k1 = locate(s);
+    const long k1 = locate(b, s);
     if (k1 < 0) {
       for (int i = 0; i < n; ++i) tau[i] += 0.0;
       return;
     }
-    const double* u = memory.data() + k1 * n;
-    double* inc = record.data() + k1 * n;
+    const long cell = static_cast<long>(b) * size + k1;
+    const double* u = memory.data() + cell * n;
+    double* inc = record.data() + cell * n;
     for (int i = 0; i < n; ++i) {
       tau[i] += u[i];
       double w = (q[i] - qd[i]) * alpha;
@@ -256,8 +270,8 @@ class TickPlan {
       w *= nbeta;
       inc[i] = w;
     }
-    record_phase.data()[k1] = s;
-    recorded.data()[k1] = true;
+    record_phase.data()[cell] = s;
+    recorded.data()[cell] = true;
   }
 
   // (f, ḟ) of the tip [x, ẋ] on the plane: TipGap.from_tips with Plane.distance_and_normal.
@@ -277,14 +291,14 @@ class TickPlan {
   double nrm[3] = {}, pt[3] = {};
   bool learn = false;
   double alpha = 0.0, nbeta = 0.0, mem_dt = 1.0, horizon = 0.0;
-  long size = 0;
+  long size = 0, robots = 0;  // K grid points, B robots of the memory
   Out memory, record, record_phase, anchor;
   OutBool recorded;
   OutInt last;
 };
 
-// The tick rows of the Recorder (robot 0): t (N,), q, v, τ, q_d, q̇_d (N, n), sdf, phase,
-// force (N,), in_contact (N,) bool, kind (N,) int8.
+// The tick rows of the Recorder: t (N,), q, v, τ, q_d, q̇_d (N, B, n), sdf, phase, force
+// (N, B), in_contact (N, B) bool, kind (N,) int8.
 class TickLog {
  public:
   TickLog(int n, Out t_, Out q_, Out v_, Out tau_, Out qd_, Out vd_, Out sdf_, Out phase_,
@@ -293,19 +307,20 @@ class TickLog {
         force(force_), contact(contact_), kind(kind_) {
     if (t.ndim() != 1) throw nb::value_error("t: expected a 1-D array");
     cap = t.shape(0);
-    check_shape("q", q, cap, n, "(N, n)");
-    check_shape("v", v, cap, n, "(N, n)");
-    check_shape("tau", tau, cap, n, "(N, n)");
-    check_shape("q_d", qd, cap, n, "(N, n)");
-    check_shape("v_d", vd, cap, n, "(N, n)");
-    check_vector("sdf", sdf, cap);
-    check_vector("phase", phase, cap);
-    check_vector("force", force, cap);
-    check_vector("in_contact", contact, cap);
+    robots = q.ndim() == 3 ? q.shape(1) : 0;
+    check_shape3("q", q, cap, robots, n, "(N, B, n)");
+    check_shape3("v", v, cap, robots, n, "(N, B, n)");
+    check_shape3("tau", tau, cap, robots, n, "(N, B, n)");
+    check_shape3("q_d", qd, cap, robots, n, "(N, B, n)");
+    check_shape3("v_d", vd, cap, robots, n, "(N, B, n)");
+    check_shape("sdf", sdf, cap, robots, "(N, B)");
+    check_shape("phase", phase, cap, robots, "(N, B)");
+    check_shape("force", force, cap, robots, "(N, B)");
+    check_shape("in_contact", contact, cap, robots, "(N, B)");
     check_vector("kind", kind, cap);
   }
 
-  size_t cap = 0;
+  size_t cap = 0, robots = 0;
   Out t, q, v, tau, qd, vd, sdf, phase, force;
   OutBool contact;
   OutKind kind;
@@ -324,10 +339,11 @@ struct Workspace {
   Arr lam, w, xa, wa, xb, wb, xc, wc, x1, w1;  // λ; modal states (x̃, w̃) of y_n, a, b, c, y_n+1
   Arr fn, fa, fb, fc, f2;                      // ñ = P⁻¹ N at y_n, a, b, c; 2 ñ_b − ñ_n
   Vec q2, v2, a1, a2, a3, tau_d;               // stage state, RK4 accelerations, τ − D v
+  Vec qd, vd;                                  // a native tick's q_d, q̇_d
   Workspace(const pinocchio::Model& m, int n)
       : data(m), C(n, n), S(n, n), P(n, n), Pinv(n, n), eig(n), ph(n, 5), pt(n, 3), lam(n),
         w(n), xa(n), wa(n), xb(n), wb(n), xc(n), wc(n), x1(n), w1(n), fn(n), fa(n), fb(n),
-        fc(n), f2(n), q2(n), v2(n), a1(n), a2(n), a3(n), tau_d(n) {}
+        fc(n), f2(n), q2(n), v2(n), a1(n), a2(n), a3(n), tau_d(n), qd(n), vd(n) {}
 };
 
 class Kernel {
@@ -397,20 +413,37 @@ class Kernel {
     return m;
   }
 
-  // Ticks k0 <= k < k_end of one robot (B = 1, one step per tick) under plan p, as the
-  // Python loop runs them; see impactpb.sim.kernel.RobotKernel.run_ticks.
+  // Ticks k0 <= k < k_end of the B robots (one step per tick) under plan p, as the Python
+  // loop runs them, until a tick at which a robot's step may hold an event (or is unarmed):
+  // that tick is left half done for Python's event path; see
+  // impactpb.sim.kernel.RobotKernel.run_ticks.
   nb::tuple run_ticks(const TickPlan& p, TickLog& log, long k0, long k_end, Out q, Out v,
-                      Out q1, Out v1, Out tip, Out tau, double t_last, double f0, double fd0,
-                      double third0, long row0) {
+                      Out q1, Out v1, Out tip, Out tau, In t_last, Out f, Out fd, Out third,
+                      Out f1, Out fd1, Out third1, Out margin, OutBool need, InBool armed,
+                      long row0, int threads) {
     if (p.n != n_) throw nb::value_error("plan: built for another joint count");
-    check_shape("q", q, 1, n_, "(1, n)");
-    check_shape("v", v, 1, n_, "(1, n)");
-    check_shape("q1", q1, 1, n_, "(1, n)");
-    check_shape("v1", v1, 1, n_, "(1, n)");
-    check_shape("tau", tau, 1, n_, "(1, n)");
-    check_shape("tip", tip, 1, 6, "(1, 6)");
-    check_all_disjoint<Out, 6>({"q", "v", "q1", "v1", "tip", "tau"},
-                               {&q, &v, &q1, &v1, &tip, &tau});
+    if (q.ndim() != 2) throw nb::value_error("q: expected shape (B, n)");
+    const size_t B = q.shape(0);
+    for (const auto& [name, a] : std::array<std::pair<const char*, const Out*>, 5>{
+             {{"q", &q}, {"v", &v}, {"q1", &q1}, {"v1", &v1}, {"tau", &tau}}})
+      check_shape(name, *a, B, n_, "(B, n)");
+    check_shape("tip", tip, B, 6, "(B, 6)");
+    for (const auto& [name, a] : std::array<std::pair<const char*, const Out*>, 7>{
+             {{"f", &f}, {"fd", &fd}, {"third", &third}, {"f1", &f1}, {"fd1", &fd1},
+              {"third1", &third1}, {"margin", &margin}}})
+      check_vector(name, *a, B);
+    check_vector("t_last", t_last, B);
+    check_vector("need", need, B);
+    check_vector("armed", armed, B);
+    check_all_disjoint<Out, 13>(
+        {"q", "v", "q1", "v1", "tip", "tau", "f", "fd", "third", "f1", "fd1", "third1",
+         "margin"},
+        {&q, &v, &q1, &v1, &tip, &tau, &f, &fd, &third, &f1, &fd1, &third1, &margin});
+    if (log.robots != B) throw nb::value_error("log: built for another batch size");
+    if (p.learn && p.robots != static_cast<long>(B))
+      throw nb::value_error("plan: its memory is for another batch size");
+    if (threads < 1)
+      throw nb::value_error(("threads: expected >= 1, got " + std::to_string(threads)).c_str());
     if (k0 < 0 || k_end > p.ticks || k0 > k_end)
       throw nb::value_error("expected 0 <= k0 <= k_end <= ticks");
     const long logged = (k_end - 1) / p.log_every - (k0 - 1) / p.log_every +
@@ -418,64 +451,95 @@ class Kernel {
     if (row0 < 0 || static_cast<size_t>(row0 + logged) > log.cap)
       throw nb::value_error("log: not enough rows reserved");
     long k = k0, row = row0;
-    double f = f0, fd = fd0, third = third0, vmax = std::numeric_limits<double>::quiet_NaN();
-    bool diverged = false;
+    double vmax = std::numeric_limits<double>::quiet_NaN();
+    bool diverged = false, partial = false;
     {
       nb::gil_scoped_release release;
       std::lock_guard<std::mutex> lock(mutex_);
-      Workspace& ws = *work_[0];
-      double *qs = q.data(), *vs = v.data(), *qn = q1.data(), *vn = v1.data();
-      double *tq = tau.data(), *x = tip.data();
-      Vec qd(n_), vd(n_);
+      const size_t nB = B * static_cast<size_t>(n_);
+      // per-thread accumulators, a cache line apart: max |q̇|, any event, all f finite
+      constexpr size_t kStride = 64 / sizeof(double);
+      std::vector<double> acc(3 * kStride * static_cast<size_t>(threads));
+      const double* tl = t_last.data();
       while (k < k_end) {
         const double t = static_cast<double>(k) * p.dt;
         const double t_end = k == p.ticks - 1 ? p.duration : static_cast<double>(k + 1) * p.dt;
-        const double s = t - t_last;
-        if (!(s >= p.phase_min)) break;  // the reference rejects it: Python raises
-        p.reference(s, qd.data(), vd.data());
-        p.torque(s, qs, vs, qd.data(), vd.data(), tq);
+        const double h = t_end - t;
+        bool rejected = false;  // the reference rejects a phase: Python runs (and raises)
+        for (size_t b = 0; b < B; ++b) rejected = rejected || !(t - tl[b] >= p.phase_min);
+        if (rejected) break;
         const bool log_row = k % p.log_every == 0;
+        std::fill(acc.begin(), acc.end(), 0.0);
+        rows(B, threads, [&](Workspace& ws, size_t b, int tid) {
+          const double s = t - tl[b];
+          const double *qs = q.data() + b * n_, *vs = v.data() + b * n_;
+          double *tq = tau.data() + b * n_, *qn = q1.data() + b * n_, *vn = v1.data() + b * n_;
+          p.reference(s, ws.qd.data(), ws.vd.data());
+          p.torque(b, s, qs, vs, ws.qd.data(), ws.vd.data(), tq);
+          if (log_row) {
+            const size_t at = static_cast<size_t>(row) * B + b;
+            std::copy(qs, qs + n_, log.q.data() + at * n_);
+            std::copy(vs, vs + n_, log.v.data() + at * n_);
+            std::copy(tq, tq + n_, log.tau.data() + at * n_);
+            std::copy(ws.qd.data(), ws.qd.data() + n_, log.qd.data() + at * n_);
+            std::copy(ws.vd.data(), ws.vd.data() + n_, log.vd.data() + at * n_);
+            log.sdf.data()[at] = f.data()[b];
+            log.phase.data()[at] = s;
+            log.force.data()[at] = 0.0;
+            log.contact.data()[at] = false;
+          }
+          step_row(ws, qs, vs, tq, h, qn, vn);
+          double* x = tip.data() + b * 6;
+          tip_row(ws, qn, vn, x);
+          const double f0 = f.data()[b], fd0 = fd.data()[b], th0 = third.data()[b];
+          double fe, fde;
+          p.gap(x, fe, fde);
+          f1.data()[b] = fe, fd1.data()[b] = fde;
+          // hermite_third, dip_margin and hermite_lower_bound of impactpb/sim/hermite.py
+          const double th = (2.0 * (f0 - fe) + h * (fd0 + fde)) / (h * h * h);
+          const double change = std::isnan(th0) ? std::abs(th) : std::abs(th - th0);
+          const double mg = p.dip_margin + (p.dip_safety * (h * h * h) / 64.0) * change;
+          third1.data()[b] = th, margin.data()[b] = mg;
+          bool event = !armed.data()[b];
+          if (!(std::isnan(f0) || std::isnan(fe) || std::isnan(fd0) || std::isnan(fde))) {
+            const double slope = std::max(-h * fd0, 0.0) + std::max(h * fde, 0.0);
+            event = event || std::min(f0, fe) - (4.0 / 27.0) * slope <= mg;
+          }
+          need.data()[b] = event;
+          double* a = acc.data() + 3 * kStride * static_cast<size_t>(tid);
+          a[0] = max_abs(vn, n_, a[0]);  // as step()
+          a[1] = a[1] + (event ? 1.0 : 0.0);
+          a[2] = a[2] + (fe - fe == 0.0 ? 0.0 : 1.0);
+        });
+        double vm = 0.0, events = 0.0, unfinite = 0.0;
+        for (int tid = 0; tid < threads; ++tid) {
+          const double* a = acc.data() + 3 * kStride * static_cast<size_t>(tid);
+          vm = std::isnan(vm) ? vm : (std::isnan(a[0]) ? a[0] : std::max(vm, a[0]));
+          events += a[1], unfinite += a[2];
+        }
         if (log_row) {
           log.t.data()[row] = t;
-          std::copy(qs, qs + n_, log.q.data() + row * n_);
-          std::copy(vs, vs + n_, log.v.data() + row * n_);
-          std::copy(tq, tq + n_, log.tau.data() + row * n_);
-          std::copy(qd.data(), qd.data() + n_, log.qd.data() + row * n_);
-          std::copy(vd.data(), vd.data() + n_, log.vd.data() + row * n_);
-          log.sdf.data()[row] = f;
-          log.phase.data()[row] = s;
-          log.force.data()[row] = 0.0;
-          log.contact.data()[row] = false;
           log.kind.data()[row] = 0;  // ROW_TICK
+          ++row;
         }
-        const double h = t_end - t;
-        step_row(ws, qs, vs, tq, h, qn, vn);
-        tip_row(ws, qn, vn, x);
-        double f1, fd1;
-        p.gap(x, f1, fd1);
-        const double vm = max_abs(vn, n_, 0.0);  // as step()
-        // hermite_lower_bound(f, ḟ, f1, ḟ1, h) <= dip_margin(third1, third, h, dip_margin)
-        // (NaN: no dip), impactpb/sim/hermite.py
-        const double third1 = (2.0 * (f - f1) + h * (fd + fd1)) / (h * h * h);
-        if (!(std::isnan(f) || std::isnan(f1) || std::isnan(fd) || std::isnan(fd1))) {
-          const double change = std::isnan(third) ? std::abs(third1) : std::abs(third1 - third);
-          const double margin = p.dip_margin + (p.dip_safety * (h * h * h) / 64.0) * change;
-          const double slope = std::max(-h * fd, 0.0) + std::max(h * fd1, 0.0);
-          const double bound = std::min(f, f1) - (4.0 / 27.0) * slope;
-          if (bound <= margin) break;  // the event path: Python runs this tick
+        vmax = vm;
+        if (events > 0.0) {  // Python's event path finishes tick k
+          partial = true;
+          break;
         }
-        std::copy(qn, qn + n_, qs);
-        std::copy(vn, vn + n_, vs);
-        f = f1, fd = fd1, third = third1, vmax = vm;
-        if (log_row) ++row;
+        std::copy(q1.data(), q1.data() + nB, q.data());
+        std::copy(v1.data(), v1.data() + nB, v.data());
+        std::copy(f1.data(), f1.data() + B, f.data());
+        std::copy(fd1.data(), fd1.data() + B, fd.data());
+        std::copy(third1.data(), third1.data() + B, third.data());
         ++k;
-        if (!(vm <= p.max_speed && f1 - f1 == 0.0)) {  // _check_divergence
+        if (!(vm <= p.max_speed && unfinite == 0.0)) {  // _check_divergence
           diverged = true;
           break;
         }
       }
     }
-    return nb::make_tuple(k, row - row0, vmax, f, fd, third, diverged);
+    return nb::make_tuple(k, row - row0, vmax, partial, diverged);
   }
 
   void tip(In q, In v, Out out) {
@@ -678,8 +742,8 @@ NB_MODULE(_kernel, m) {
            nb::arg("record").noconvert(), nb::arg("record_phase").noconvert(),
            nb::arg("recorded").noconvert(), nb::arg("anchor").noconvert(),
            nb::arg("last").noconvert(),
-           "The repetitive controller's CycleMemory buffers of robot 0 (read and written).");
-  nb::class_<TickLog>(m, "TickLog", "The Recorder's row arrays of robot 0 (written).")
+           "The repetitive controller's CycleMemory buffers, (B, ...) (read and written).");
+  nb::class_<TickLog>(m, "TickLog", "The Recorder's row arrays, (N, B, ...) (written).")
       .def(nb::init<int, Out, Out, Out, Out, Out, Out, Out, Out, Out, OutBool, OutKind>(),
            nb::arg("n"), nb::arg("t").noconvert(), nb::arg("q").noconvert(),
            nb::arg("v").noconvert(), nb::arg("tau").noconvert(), nb::arg("q_d").noconvert(),
@@ -700,10 +764,13 @@ NB_MODULE(_kernel, m) {
       .def("run_ticks", &Kernel::run_ticks, nb::arg("plan"), nb::arg("log"), nb::arg("k0"),
            nb::arg("k_end"), nb::arg("q").noconvert(), nb::arg("v").noconvert(),
            nb::arg("q1").noconvert(), nb::arg("v1").noconvert(), nb::arg("tip").noconvert(),
-           nb::arg("tau").noconvert(), nb::arg("t_last"), nb::arg("f0"), nb::arg("fd0"),
-           nb::arg("third0"), nb::arg("row0"),
-           "Ticks k0 <= k < k_end of one robot under plan (see RobotKernel.run_ticks); "
-           "returns (k, rows, vmax, f, fd, third, diverged).")
+           nb::arg("tau").noconvert(), nb::arg("t_last").noconvert(), nb::arg("f").noconvert(),
+           nb::arg("fd").noconvert(), nb::arg("third").noconvert(), nb::arg("f1").noconvert(),
+           nb::arg("fd1").noconvert(), nb::arg("third1").noconvert(),
+           nb::arg("margin").noconvert(), nb::arg("need").noconvert(),
+           nb::arg("armed").noconvert(), nb::arg("row0"), nb::arg("threads") = 1,
+           "Ticks k0 <= k < k_end of the B robots under plan (see RobotKernel.run_ticks); "
+           "returns (k, rows, vmax, partial, diverged).")
       .def("tip", &Kernel::tip, nb::arg("q").noconvert(), nb::arg("v").noconvert(),
            nb::arg("out").noconvert(), "out = [x, xdot] (B, 6) of the tip frame at (q, v).");
 }

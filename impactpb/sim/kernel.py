@@ -15,8 +15,8 @@ damping. Without damping the step is plain classical RK4 of
 ``q̈ = ABA(q, q̇, τ)``. The C++ runs with the GIL released, the rows optionally shared by
 OpenMP threads (the results do not depend on the thread count).
 
-:meth:`RobotKernel.run_ticks` runs whole control ticks of one robot in C++ (the shipped PD
-and repetitive controllers, the cubic reference, a plane): the simulation loop's native
+:meth:`RobotKernel.run_ticks` runs whole control ticks of every robot in C++ (the shipped
+PD and repetitive controllers, the cubic reference, a plane): the simulation loop's native
 ticks (see :mod:`impactpb.sim.loop`).
 
 Every array is a C-contiguous float64 numpy array; the extension checks the shapes
@@ -53,8 +53,8 @@ BACKEND = "impactpb.sim._kernel (RK4; ETDRK4 with joint damping)"
 # TickPlan (the extension's): constants of a run of native ticks (RobotKernel.run_ticks),
 # TickPlan(n, dt, duration, ticks, log_every, dip_margin, dip_safety, max_speed, phase_min,
 # kv, kp, coefficients, ref_duration, normal, point), plus set_memory(alpha, beta, dt, horizon,
-# *CycleMemory.robot_buffers) for the repetitive controller. TickLog: the recorder's row
-# buffers of robot 0, TickLog(n, *Recorder.tick_buffers()).
+# *CycleMemory.buffers) for the repetitive controller. TickLog: the recorder's row
+# buffers, TickLog(n, *Recorder.tick_buffers()).
 
 
 def _diagnose(err: TypeError, **arrays: object) -> NoReturn:
@@ -172,42 +172,54 @@ class RobotKernel:
         state: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
         tip: np.ndarray,
         tau: np.ndarray,
-        t_last: float,
-        gap: tuple[float, float, float],
+        t_last: np.ndarray,
+        gaps: tuple[np.ndarray, ...],
+        need: np.ndarray,
+        armed: np.ndarray,
         row0: int,
-    ) -> tuple[int, int, float, tuple[float, float, float], bool]:
-        """Control ticks ``k0 <= k < k_end`` of one robot, each as the Python tick runs it.
+        threads: int = 1,
+    ) -> tuple[int, int, float, bool, bool]:
+        """Control ticks ``k0 <= k < k_end`` of every robot, each as the Python tick runs it.
 
-        Per tick (:mod:`~impactpb.sim.native_ticks` says for which runs): the phase
-        ``s = k·dt − t_last``, ``q_d, q̇_d``, the torque (and the repetitive controller's
-        record writes into its :class:`~impactpb.control.cycle_memory.CycleMemory`), the tick
-        row at ``row0, row0 + 1, …`` when ``k % log_every == 0``, the step, the tip gap and
-        the divergence test. It stops *before* committing a tick whose step may hold an event
-        (the Hermite bound within the step's dip margin, :mod:`~impactpb.sim.hermite`), or
-        whose phase the reference rejects, and *after* a tick that diverged.
+        Per tick (:mod:`~impactpb.sim.native_ticks` says for which runs) and robot: the
+        phase ``s = k·dt − t_last``, ``q_d, q̇_d``, the torque (and the repetitive
+        controller's record writes into its :class:`~impactpb.control.cycle_memory.
+        CycleMemory`), the tick row at ``row0, row0 + 1, …`` when ``k % log_every == 0``,
+        the step, the tip gap, the Hermite test of :mod:`~impactpb.sim.hermite` and the
+        divergence test. A tick at which some robot needs the event path (its Hermite bound
+        within the step's dip margin, or it is not armed) is left *half done*: its control,
+        row and step are written (``q1, v1``, ``f1, ḟ1, third1``, the margins and ``need``)
+        and the state is not advanced; Python's event path finishes it. The ticks stop
+        *before* a tick whose phase the reference rejects (Python runs it), and *after* a
+        tick that diverged.
 
         Args:
             plan: The run's constants (:data:`TickPlan`).
             log: The recorder's row buffers (:data:`TickLog`), rows reserved.
             k0: First tick (>= 0).
             k_end: End tick (exclusive, <= ``plan.ticks``).
-            state: ``(q, v, q1, v1)`` (1, n): the state, updated in place to the state at the
-                returned tick; scratch end state.
-            tip: Scratch (1, 6).
-            tau: (1, n): receives the torque of the latest tick.
-            t_last: Time of the latest impact [s].
-            gap: ``(f, ḟ, third)`` at the state [m, m/s] and the
-                :func:`~impactpb.sim.hermite.hermite_third` of the step that ended there
-                [m/s³] (NaN: none usable).
+            state: ``(q, v, q1, v1)`` (B, n): the state, updated in place to the state at
+                the returned tick; the end state of its step.
+            tip: Scratch (B, 6).
+            tau: (B, n): receives the torque of the latest tick.
+            t_last: Time of each robot's latest impact (B,) [s].
+            gaps: ``(f, ḟ, third, f1, ḟ1, third1, margin)`` (B,): at the state [m, m/s] and
+                the :func:`~impactpb.sim.hermite.hermite_third` of the step that ended there
+                [m/s³] (NaN: none usable), updated in place; the same at the end of the
+                latest step and its dip margin [m] (outputs).
+            need: Output (B,) bool: the robots whose latest step needs the event path.
+            armed: (B,) bool: which robots may have an impact (the others always need it).
             row0: Recorder row of the first logged tick.
+            threads: OpenMP threads sharing the robots of a tick.
 
         Returns:
-            ``(k, rows, vmax, gap, diverged)``: the first tick not run (Python runs it
-            next), the rows written, max |q̇| of the latest committed step (NaN if none),
-            ``(f, ḟ, third)`` at the state, and whether the latest committed tick diverged.
+            ``(k, rows, vmax, partial, diverged)``: the tick to run next (if ``partial``, the
+            half-done one), the rows written, max |q̇| at the end of the latest step (NaN if
+            none), and whether the latest committed tick diverged.
         """
         q, v, q1, v1 = state
-        k, rows, vmax, f, fd, third, diverged = self._kernel.run_ticks(
-            plan, log, k0, k_end, q, v, q1, v1, tip, tau, t_last, *gap, row0
+        k, rows, vmax, partial, diverged = self._kernel.run_ticks(
+            plan, log, k0, k_end, q, v, q1, v1, tip, tau, t_last, *gaps, need, armed, row0,
+            threads,
         )
-        return int(k), int(rows), float(vmax), (float(f), float(fd), float(third)), bool(diverged)
+        return int(k), int(rows), float(vmax), bool(partial), bool(diverged)

@@ -2,9 +2,8 @@
 
 ``simulate(plant, controller, reference, initial, settings)`` integrates the hybrid system
 
-* dynamics (3) between events: one :class:`~impactpb.sim.kernel.RobotKernel` call steps
-  every robot of the ``(B, n)`` state (RK4; ETDRK4 with joint damping, ``substeps`` steps
-  per control period) and returns the tips;
+* dynamics (3) between events: a :class:`~impactpb.sim.kernel.RobotKernel` call steps every
+  robot of the ``(B, n)`` state (RK4; ETDRK4 with joint damping) and returns the tips;
 * the controller sampled at ``control_rate`` with a zero-order hold: at every tick ``t_k``
   it receives the phases ``s = t_k − t_s(i−1)`` (eq. (8)), the measured states and
   ``q_d = q_r(s)``, ``q̇_d = q̇_r(s)``; its torque is held until the next tick;
@@ -15,8 +14,8 @@
 * an accuracy probe (:mod:`~.accuracy`) about every ``SAMPLE_EVERY`` steps.
 
 A single run is a batch of one through the same loop, squeezed to the single layout (with
-its event rows) when the trajectory is built; eligible single runs hand their event-free
-ticks to the compiled kernel (:mod:`~.native_ticks`).
+its event rows) when the trajectory is built; eligible runs hand their ticks to the
+compiled kernel up to the event path (:mod:`~.native_ticks`).
 
 Failures (see :func:`simulate`): a divergence or a failing impact stops that robot — and a
 single run at once; a batch raises at its end, after the other robots finished.
@@ -46,9 +45,11 @@ from impactpb.sim.perturbations import start_run
 from impactpb.sim.plant import Plant
 from impactpb.sim.recorder import Recorder
 from impactpb.sim.run_checks import (
+    Failures,
     check_arguments,
     check_initial,
     check_output_shapes,
+    divergences,
     log_rows,
 )
 from impactpb.sim.settings import InitialState, SimSettings
@@ -142,11 +143,8 @@ class _Run:
         self.tau = np.zeros((batch, n))
         self.force = np.zeros(batch)
         self.t_last = np.zeros(batch)
-        self.alive = np.ones(batch, dtype=bool)
-        self.failed = 0  # number of failed robots
-        self.fail_time = np.full(batch, np.nan)
-        self.fail_cause = [""] * batch
-        self.fail_diverged = np.zeros(batch, dtype=bool)
+        self.failures = Failures(batch)
+        self.alive = self.failures.alive
         self.nan = np.full((batch, n), np.nan)
         self.events = EventRecording(
             self.recorder, reference, controller, self.gap, self.stepper.contact, self.tau,
@@ -161,6 +159,9 @@ class _Run:
         self.wall = time.perf_counter()
         self.f, self.fd = self.gap(*self.state[0])
         self.third = np.full(batch, np.nan)  # hermite_third of each robot's previous step
+        # the native ticks' outputs: f, ḟ, third and dip margin of the latest step, need
+        self.next_gap = tuple(np.empty(batch) for _ in range(4))
+        self.need = np.zeros(batch, dtype=bool)
         self.stepper.armed[:] = check_initial(self.f, self.fd, settings, self.batched)
 
     # ------------------------------------------------------------------------ the loop
@@ -170,7 +171,7 @@ class _Run:
         self.controller.reset(self.B)
         ticks = st.n_ticks
         plan = native_plan(st, self.controller, self.reference, self.plant.surface, self.n,
-                           self.B, perturbed=self.plant.perturbations is not None)
+                           perturbed=self.plant.perturbations is not None)
         k = 0
         while k < ticks:
             if plan is not None and k > 0 and self._native_ready():
@@ -184,12 +185,9 @@ class _Run:
         if self.progress is not None:
             self.progress(st.duration, self.recorder.total_impacts)
         traj = self._build(st.duration)
-        failed = np.flatnonzero(~self.alive)
-        if failed.size:
-            i = int(failed[np.argmin(self.fail_time[failed])])
-            more = f" ({failed.size} of {self.B} robots failed)" if failed.size > 1 else ""
-            raise SimulationError(float(self.fail_time[i]), self.fail_cause[i] + more, i, traj,
-                                  diverged=bool(self.fail_diverged[i]))
+        error = self.failures.error(traj)
+        if error is not None:
+            raise error
         accuracy = traj.meta["accuracy"]
         if st.accuracy == "strict" and not accuracy["ok"]:
             raise SimulationError(st.duration, inaccuracy(accuracy), None, traj)
@@ -208,13 +206,17 @@ class _Run:
             self._check_divergence(0.0)  # an initial state beyond max_speed fails at once
         self._report_progress(k, t)
         h = (t_end - t) / substeps
-        if self.steps >= self.next_probe:
-            self.accuracy.probe(*self.state[0], self.tau, h)
-            self.next_probe = self.steps + SAMPLE_EVERY
+        self._probe(h)
         for j in range(substeps):
             self._substep(t + j * h, h)
         self.steps += substeps
         self._check_divergence(t_end)
+
+    def _probe(self, h: float) -> None:
+        """The accuracy probe of the state and torque of this tick (step ``h`` [s]), if due."""
+        if self.steps >= self.next_probe:
+            self.accuracy.probe(*self.state[0], self.tau, h)
+            self.next_probe = self.steps + SAMPLE_EVERY
 
     def _report_progress(self, k: int, t: float) -> None:
         """The progress callback at tick ``k`` (time ``t``) when due, at most once a tick."""
@@ -226,15 +228,14 @@ class _Run:
     # ------------------------------------------------------------------------ native ticks
 
     def _native_ready(self) -> bool:
-        """The robot is alive, armed and in free flight (no event path needed up front)."""
-        st = self.stepper
-        return not self.failed and bool(st.armed[0]) and not bool(st.in_contact[0])
+        """No robot failed or is in sustained contact (their ticks need the Python tick)."""
+        return not self.failures.count and not bool(self.stepper.in_contact.any())
 
     def _native_ticks(self, plan: TickPlan, k: int, ticks: int) -> tuple[int, bool]:
         """Compiled ticks from ``k`` to the next progress report; returns ``(k, done)``.
 
-        ``done`` is False when tick ``k`` (the returned one) must run in Python: its step
-        may hold an event, or its phase is rejected by the reference.
+        A tick the kernel leaves half done (a robot needs the event path) is finished here;
+        ``done`` is False when tick ``k`` must run in Python (the reference rejects a phase).
         """
         st, rec = self.settings, self.recorder
         self._report_progress(k, k * st.dt)
@@ -244,20 +245,28 @@ class _Run:
         log = TickLog(self.n, *rec.tick_buffers())  # after reserve: the buffers stay put
         (q, v), (q1, v1) = self.state
         self.force[:] = 0.0
-        gap = (float(self.f[0]), float(self.fd[0]), float(self.third[0]))
-        k_new, rows, vmax, gap, diverged = self.kernel.run_ticks(
-            plan, log, k, k_end, (q, v, q1, v1), self.tip, self.tau, float(self.t_last[0]),
-            gap, rec.rows,
+        k_new, rows, vmax, partial, diverged = self.kernel.run_ticks(
+            plan, log, k, k_end, (q, v, q1, v1), self.tip, self.tau, self.t_last,
+            (self.f, self.fd, self.third, *self.next_gap), self.need,
+            self.stepper.armed, rec.rows, self.threads,
         )
         rec.advance(rows)
-        if k_new > k:
-            self.steps += k_new - k
+        self.steps += k_new - k
+        if k_new > k or partial:
             self.vmax = vmax
-            self.f[0], self.fd[0], self.third[0] = gap
         if diverged:
             self._check_divergence(st.duration if k_new == ticks else k_new * st.dt)
             return k_new, True
-        return k_new, k_new == k_end
+        if not partial:
+            return k_new, k_new == k_end
+        t = k_new * st.dt  # tick k_new: control, row and step done; the event path is left
+        t_end = st.duration if k_new == ticks - 1 else (k_new + 1) * st.dt
+        self._probe(t_end - t)
+        self.steps += 1
+        f1, fd1, third1, margin = (a.copy() for a in self.next_gap)
+        self._events(t, t_end - t, self.tau, f1, fd1, third1, margin, self.need)
+        self._check_divergence(t_end)
+        return k_new + 1, True
 
     def _control(self, t: float) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Controller at tick ``t``: phases (B,), desired motion (B, n), held torque."""
@@ -272,7 +281,7 @@ class _Run:
             check_output_shapes(q_d, v_d, tau, (self.B, self.n))
             self.checked = True
         self.tau[:] = tau if self.io is None else self.io.actuate(tau)
-        if self.failed:
+        if self.failures.count:
             self.tau[~self.alive] = np.nan
         self.force[:] = 0.0
         if self.stepper.in_contact.any():
@@ -301,6 +310,19 @@ class _Run:
         need = hermite_lower_bound(self.f, self.fd, f1, fd1, h) <= margin
         need |= st.in_contact
         need |= ~st.armed
+        self._events(t0, h, tau, f1, fd1, third, margin, need)
+
+    def _events(
+        self, t0: float, h: float, tau: FloatArray, f1: FloatArray, fd1: FloatArray,
+        third: FloatArray, margin: FloatArray, need: NDArray[np.bool_],
+    ) -> None:
+        """The event path of the robots in ``need``; then the step's end becomes the state.
+
+        Every robot took the step from ``t0`` (``h`` [s], torque ``tau``) into ``state[1]``:
+        end gaps ``f1``, ``fd1``, ``third``, dip ``margin``.
+        """
+        st = self.stepper
+        (q, v), (q1, v1) = self.state
         need &= self.alive
         for i in np.flatnonzero(need):
             self.event_steps += 1
@@ -330,26 +352,11 @@ class _Run:
         fsum = float(np.sum(self.f))  # a NaN/inf position shows in f
         if self.vmax <= limit and fsum - fsum == 0.0:
             return
-        q, v = self.state[0]
-        ok = np.abs(v).max(axis=1) <= limit
-        ok &= np.isfinite(q).all(axis=1)
-        for i in np.flatnonzero(~ok & self.alive):
-            if not np.all(np.isfinite(q[i])) or not np.all(np.isfinite(v[i])):
-                cause = "the state became NaN/inf (divergence)"
-            else:
-                j = int(np.argmax(np.abs(v[i])))
-                cause = (
-                    f"divergence: joint '{self.joint_names[j]}' speed |q̇| = "
-                    f"{abs(float(v[i, j])):.6g} rad/s exceeds sim.max_speed = {limit:g} rad/s"
-                )
-            self._fail(int(i), t, cause, diverged=True)
+        for i, cause in divergences(*self.state[0], self.alive, limit, self.joint_names):
+            self._fail(i, t, cause, diverged=True)
 
     def _fail(self, i: int, t: float, cause: str, diverged: bool = False) -> None:
-        self.alive[i] = False
-        self.failed += 1
-        self.fail_time[i] = t
-        self.fail_cause[i] = cause
-        self.fail_diverged[i] = diverged
+        self.failures.mark(i, t, cause, diverged)
         for q, v in self.state:
             q[i] = np.nan
             v[i] = np.nan
@@ -362,7 +369,7 @@ class _Run:
 
     def _log_tick(self, t: float, phase: FloatArray, q_d: FloatArray, v_d: FloatArray) -> None:
         q, v = self.state[0]
-        if self.failed:  # rows of a failed robot are NaN
+        if self.failures.count:  # rows of a failed robot are NaN
             dead = ~self.alive
             q_d, v_d, phase = np.array(q_d), np.array(v_d), np.array(phase)
             q_d[dead] = v_d[dead] = np.nan
@@ -390,4 +397,4 @@ class _Run:
             "accuracy": self.accuracy.report(self.steps),
             "wall_time": time.perf_counter() - self.wall,
         }
-        return self.recorder.build(meta, t_final, self.fail_time, self.fail_cause)
+        return self.recorder.build(meta, t_final, self.failures.time, self.failures.cause)

@@ -1,15 +1,16 @@
 """Native ticks: when the compiled kernel may run whole control ticks of a run.
 
-Eligible runs (``SimSettings.native_ticks``, on by default): one robot, one step per tick,
-exactly the shipped :class:`~impactpb.control.PassivityPD` or
+Eligible runs (``SimSettings.native_ticks``, on by default), single or batch: one step per
+tick, exactly the shipped :class:`~impactpb.control.PassivityPD` or
 :class:`~impactpb.control.RepetitiveController` with diagonal gains (a scalar β, no
 ``torque_limit``), a :class:`~impactpb.reference.CubicImpactReference`, a
 :class:`~impactpb.surfaces.Plane` and an unperturbed plant: what
 :meth:`~impactpb.sim.kernel.RobotKernel.run_ticks` reproduces with the same float operations.
-The simulation loop hands each run of ticks in free flight (armed, not in contact) up to the
-next progress report to one ``run_ticks`` call, which stops before a tick whose step may hold
-an event; that tick runs in Python. The first tick always runs in Python (the output shape
-checks). Other runs take the Python tick throughout.
+While no robot has failed or is in sustained contact, the simulation loop hands the ticks up
+to the next progress report to one ``run_ticks`` call, which runs them for every robot and
+stops at the first tick at which some robot's step may hold an event (or the robot is not
+armed); Python's event path then finishes that tick for those robots. The first tick always
+runs in Python (the output shape checks); other runs take the Python tick throughout.
 """
 
 from __future__ import annotations
@@ -38,7 +39,6 @@ def native_plan(
     reference: Reference | None,
     surface: Surface,
     n: int,
-    batch_size: int,
     perturbed: bool = False,
 ) -> TickPlan | None:
     """The kernel's plan when the compiled ticks can run this run (see the module), else None.
@@ -47,7 +47,7 @@ def native_plan(
     which only the Python tick applies.
     """
     st, ctrl, ref = settings, controller, reference
-    if perturbed or not (st.native_ticks and batch_size == 1 and st.substeps == 1):
+    if perturbed or not (st.native_ticks and st.substeps == 1):
         return None
     if type(ref) is not CubicImpactReference or type(surface) is not Plane:
         return None
@@ -69,7 +69,7 @@ def native_plan(
     )
     if isinstance(ctrl, RepetitiveController):
         mem = ctrl.cycle_memory
-        plan.set_memory(ctrl.alpha, ctrl.beta, mem.dt, mem.horizon, *mem.robot_buffers)
+        plan.set_memory(ctrl.alpha, ctrl.beta, mem.dt, mem.horizon, *mem.buffers)
     return plan
 
 

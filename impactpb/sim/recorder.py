@@ -91,20 +91,20 @@ class Recorder:
             self._grow()
 
     def tick_buffers(self) -> tuple[NDArray[Any], ...]:
-        """Live row buffers of robot 0, for rows written in place (the native ticks).
+        """Live row buffers, for rows written in place (the native ticks).
 
         Returns:
-            ``(t, q, v, tau, q_d, v_d, sdf, phase, force, in_contact, kind)``: views of the
-            row arrays, ``(N,)`` or ``(N, n)``; valid until the next :meth:`reserve` or
-            :meth:`row` grows them.
+            ``(t, q, v, tau, q_d, v_d, sdf, phase, force, in_contact, kind)``: the row
+            arrays, ``(N,)``, ``(N, B, n)`` or ``(N, B)``; valid until the next
+            :meth:`reserve` or :meth:`row` grows them.
             Rows written there count once :meth:`advance` is called.
         """
         vec, sca = self._vec, self._sca
         return (
             self._t,
-            *(vec[name][:, 0] for name in self._VECTORS),
-            *(sca[name][:, 0] for name in self._SCALARS),
-            self._contact[:, 0],
+            *(vec[name] for name in self._VECTORS),
+            *(sca[name] for name in self._SCALARS),
+            self._contact,
             self._kind,
         )
 

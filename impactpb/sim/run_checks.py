@@ -1,30 +1,34 @@
-"""What a run checks before its first step: the arguments, the log size, the initial tips.
+"""What a run checks: the arguments, the log size and the initial tips, then its failures.
 
-Each failure is a typed error naming the argument or the config field: a
-:class:`~impactpb.errors.ConfigError` for inconsistent arguments or a log beyond
+Each failure before the first step is a typed error naming the argument or the config
+field: a :class:`~impactpb.errors.ConfigError` for inconsistent arguments or a log beyond
 ``MAX_LOG_BYTES``, a :class:`~impactpb.errors.PenetrationError` for a tip that starts inside
-the surface (or on it, moving in).
+the surface (or on it, moving in). During the run, :func:`divergences` finds the robots
+that diverged and :class:`Failures` records which robots failed, when and why.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from impactpb.control import ZeroTorque
-from impactpb.errors import ConfigError, PenetrationError
+from impactpb.errors import ConfigError, PenetrationError, SimulationError
 from impactpb.sim.plant import Plant
 from impactpb.sim.settings import InitialState, SimSettings
 
 __all__ = [
     "MAX_LOG_BYTES",
+    "Failures",
     "PENETRATION_TOL",
     "check_arguments",
     "check_initial",
     "check_output_shapes",
+    "divergences",
     "log_rows",
 ]
 
@@ -146,3 +150,71 @@ def check_output_shapes(q_d: Any, v_d: Any, tau: Any, shape: tuple[int, int]) ->
     if np.shape(tau) != shape:
         raise ConfigError("controller", f"torque returned shape {np.shape(tau)}, "
                                         f"expected {shape}")
+
+
+def divergences(
+    q: NDArray[np.float64], v: NDArray[np.float64], candidates: NDArray[np.bool_],
+    limit: float, joint_names: Sequence[str],
+) -> list[tuple[int, str]]:
+    """The robots among ``candidates`` (B,) whose state ``q``, ``v`` (B, n) diverged.
+
+    Args:
+        q: Positions [rad].
+        v: Velocities [rad/s].
+        candidates: The robots to test (alive ones).
+        limit: ``sim.max_speed`` [rad/s].
+        joint_names: Names of the joints, in ``q`` order (for the message).
+
+    Returns:
+        ``(robot, cause)`` for each robot with a NaN/inf state or a joint speed above
+        ``limit``, the cause naming the joint.
+    """
+    ok = np.abs(v).max(axis=1) <= limit
+    ok &= np.isfinite(q).all(axis=1)
+    out = []
+    for i in np.flatnonzero(~ok & candidates):
+        if not np.all(np.isfinite(q[i])) or not np.all(np.isfinite(v[i])):
+            cause = "the state became NaN/inf (divergence)"
+        else:
+            j = int(np.argmax(np.abs(v[i])))
+            cause = (f"divergence: joint '{joint_names[j]}' speed |q̇| = "
+                     f"{abs(float(v[i, j])):.6g} rad/s exceeds sim.max_speed = {limit:g} rad/s")
+        out.append((int(i), cause))
+    return out
+
+
+class Failures:
+    """Which robots of a run of ``batch_size`` failed, when and why.
+
+    Attributes:
+        alive: (B,) bool, False once a robot failed.
+        count: Number of failed robots.
+        time: (B,) failure times [s], NaN for robots that did not fail.
+        cause: (B,) causes, "" for robots that did not fail.
+        diverged: (B,) bool: the failure was a divergence.
+    """
+
+    def __init__(self, batch_size: int) -> None:
+        self.alive = np.ones(batch_size, dtype=bool)
+        self.count = 0
+        self.time = np.full(batch_size, np.nan)
+        self.cause = [""] * batch_size
+        self.diverged = np.zeros(batch_size, dtype=bool)
+
+    def mark(self, robot: int, t: float, cause: str, diverged: bool) -> None:
+        """Record that ``robot`` failed at ``t`` [s]."""
+        self.alive[robot] = False
+        self.count += 1
+        self.time[robot] = t
+        self.cause[robot] = cause
+        self.diverged[robot] = diverged
+
+    def error(self, trajectory: Any) -> SimulationError | None:
+        """The error a finished batch raises: its first failure (and how many failed)."""
+        failed = np.flatnonzero(~self.alive)
+        if not failed.size:
+            return None
+        i = int(failed[np.argmin(self.time[failed])])
+        more = f" ({failed.size} of {len(self.alive)} robots failed)" if failed.size > 1 else ""
+        return SimulationError(float(self.time[i]), self.cause[i] + more, i, trajectory,
+                               diverged=bool(self.diverged[i]))

@@ -22,11 +22,12 @@ from impactpb.sweep.expansion import Point
 __all__ = ["MIN_BATCH", "Task", "make_tasks"]
 
 MIN_BATCH = 32
-"""Smallest batch a task simulates together [robots]. A lone run of the shipped
-controllers on a plane takes the compiled tick loop (``RobotKernel.run_ticks``), a batch
-the Python loop: on the paper arm (5 s runs, measured in one process) a batch of 16 costs
-~0.045 s per robot, one of 64 ~0.023 s, a lone run ~0.027 s plus ~0.04 s of build that a
-batch pays once."""
+"""Smallest batch a task simulates together [robots]. Lone runs and batches of the shipped
+controllers on a plane both take the compiled ticks (``RobotKernel.run_ticks``): on the
+paper arm (repetitive, 5 s runs, simulation only, one process) a lone run costs
+0.018-0.020 s, a batch of 16 or 32 0.014-0.015 s per robot and one of 64 0.017 s, and a
+lone point also pays its build and its files, which a batched task shares; a chunk below
+32 points would gain little over its points run alone."""
 
 
 @dataclass(frozen=True)
