@@ -60,6 +60,20 @@ def _assert_agree(a: Trajectory, b: Trajectory) -> None:
                                    err_msg=name)
 
 
+def _assert_same_run(
+    fast: Trajectory, slow: Trajectory, seen: tuple[list[Any], list[Any]], memory: np.ndarray,
+    controller: Any,
+) -> None:
+    """The native and the Python run agree: rows, progress reports, step counts, memory."""
+    _assert_agree(fast, slow)
+    assert seen[0] == seen[1]
+    assert fast.meta["steps"] == slow.meta["steps"]
+    assert fast.meta["event_steps"] == slow.meta["event_steps"]
+    if hasattr(controller, "memory"):
+        assert np.abs(memory).max() > 0.0
+        np.testing.assert_allclose(memory, controller.memory, rtol=0, atol=TOL)
+
+
 @pytest.fixture
 def kernel_calls(monkeypatch: pytest.MonkeyPatch) -> list[tuple[int, int]]:
     """Spy on RobotKernel.run_ticks: the (k0, k_end) of every call."""
@@ -87,15 +101,9 @@ def test_native_ticks_reproduce_the_python_loop(
     slow, controller, seen_slow = _run(b, False)
     assert not kernel_calls
     assert int(fast.impact_count) == int(slow.impact_count) >= 3
-    _assert_agree(fast, slow)
-    assert seen_fast == seen_slow
-    assert fast.meta["steps"] == slow.meta["steps"]
-    assert fast.meta["event_steps"] == slow.meta["event_steps"]
-    if hasattr(controller, "memory"):
-        assert np.abs(memory).max() > 0.0
-        np.testing.assert_allclose(memory, controller.memory, rtol=0, atol=TOL)
-        for h_fast, h_slow in zip(history, controller.cycle_history, strict=True):
-            np.testing.assert_allclose(h_fast, h_slow, rtol=0, atol=TOL)
+    _assert_same_run(fast, slow, (seen_fast, seen_slow), memory, controller)
+    for h_fast, h_slow in zip(history, getattr(controller, "cycle_history", ()), strict=True):
+        np.testing.assert_allclose(h_fast, h_slow, rtol=0, atol=TOL)
 
 
 @pytest.mark.parametrize("overrides", [
@@ -147,13 +155,7 @@ def test_native_ticks_reproduce_the_python_loop_in_a_batch(
     slow, controller, seen_slow = _run(b, False, initial=spread, threads=threads)
     assert not kernel_calls
     assert int(np.sum(fast.impact_count)) == int(np.sum(slow.impact_count)) >= 24
-    _assert_agree(fast, slow)
-    assert seen_fast == seen_slow
-    assert fast.meta["steps"] == slow.meta["steps"]
-    assert fast.meta["event_steps"] == slow.meta["event_steps"]
-    if hasattr(controller, "memory"):
-        assert np.abs(memory).max() > 0.0
-        np.testing.assert_allclose(memory, controller.memory, rtol=0, atol=TOL)
+    _assert_same_run(fast, slow, (seen_fast, seen_slow), memory, controller)
     alone = InitialState(spread.q[5], spread.v[5])
     one = _run(b, True, initial=alone)[0]
     for field in ("q", "v", "tau", "impact_t"):
