@@ -16,6 +16,7 @@ from impactpb.control import PassivityPD
 from impactpb.errors import ConfigError, SimulationError
 from impactpb.sim import InitialState, Plant, SimSettings, Trajectory, simulate
 from impactpb.sim.kernel import RobotKernel
+from impactpb.sim.native_ticks import NATIVE_TICKS_MAX, native_ticks_end
 from impactpb.surfaces import Plane, Sphere
 
 TOL = 1e-12
@@ -180,6 +181,20 @@ def test_a_batch_with_sustained_contact_reproduces_the_python_loop(
     assert fast.contact_start.size > 0 and np.array_equal(fast.contact_start,
                                                           slow.contact_start)
     _assert_agree(fast, slow)
+
+
+def test_a_native_call_is_bounded_in_robot_ticks(kernel_calls: list[tuple[int, int]]) -> None:
+    """One GIL-free call runs at most NATIVE_TICKS_MAX robot-ticks (Ctrl-C waits for it),
+    at least one tick: 64 robots far from any surface take calls of 156 ticks."""
+    assert native_ticks_end(0, 10**6, 1e-3, None) == NATIVE_TICKS_MAX
+    assert native_ticks_end(5, 10**6, 1e-3, None, 1024) == 5 + NATIVE_TICKS_MAX // 1024
+    assert native_ticks_end(5, 10**6, 1e-3, None, 10 * NATIVE_TICKS_MAX) == 6
+    b = _built("paper_2link_pd", 1.0)
+    far = Plant(b.plant.robot, Plane((-5.0, 0.0, 0.0), (1.0, 0.0, 0.0)), b.plant.restitution)
+    traj = _run(b, True, plant=far, initial=_spread(b, 64), progress_interval=10.0)[0]
+    assert int(np.sum(traj.impact_count)) == 0
+    lengths = [e - k for k, e in kernel_calls]
+    assert max(lengths) == NATIVE_TICKS_MAX // 64 and sum(lengths) == 999
 
 
 def test_ineligible_runs_use_the_python_loop(kernel_calls: list[tuple[int, int]]) -> None:

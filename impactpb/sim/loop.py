@@ -240,7 +240,7 @@ class _Run:
         st, rec = self.settings, self.recorder
         self._report_progress(k, k * st.dt)
         due = None if self.progress is None else self.next_progress
-        k_end = native_ticks_end(k, ticks, st.dt, due)
+        k_end = native_ticks_end(k, ticks, st.dt, due, self.B)
         rec.reserve((k_end - k) // st.log_every + 1)
         log = TickLog(self.n, *rec.tick_buffers())  # after reserve: the buffers stay put
         (q, v), (q1, v1) = self.state

@@ -28,8 +28,8 @@ from impactpb.surfaces import Plane, Surface
 
 __all__ = ["NATIVE_TICKS_MAX", "native_plan", "native_ticks_end"]
 
-#: Most control ticks of one native-ticks kernel call (about 30 ms of a 2-link arm): the
-#: GIL-free call delays signal handlers (Ctrl-C) at most that long.
+#: Most robot-ticks (ticks × robots) of one native-ticks kernel call (about 30 ms of 2-link
+#: arms): the GIL-free call delays signal handlers (Ctrl-C) at most that long.
 NATIVE_TICKS_MAX = 10_000
 
 
@@ -73,19 +73,23 @@ def native_plan(
     return plan
 
 
-def native_ticks_end(k: int, ticks: int, dt: float, report_due: float | None) -> int:
+def native_ticks_end(
+    k: int, ticks: int, dt: float, report_due: float | None, batch_size: int = 1
+) -> int:
     """The end tick (exclusive) of a native-ticks call from tick ``k``.
 
-    At most ``NATIVE_TICKS_MAX`` ticks (Python sees signals between calls) and, with a
-    progress report due at ``report_due`` [s], the first tick after ``k`` at or past it.
+    At most ``NATIVE_TICKS_MAX // batch_size`` ticks but at least one (Python sees signals
+    between calls) and, with a progress report due at ``report_due`` [s], the first tick
+    after ``k`` at or past it.
 
     Args:
         k: First tick of the call.
         ticks: Ticks of the run.
         dt: Control period [s].
         report_due: Simulated time of the next progress report [s], or None.
+        batch_size: Robots of the run.
     """
-    limit = min(ticks, k + NATIVE_TICKS_MAX)
+    limit = min(ticks, k + max(1, NATIVE_TICKS_MAX // batch_size))
     if report_due is None:
         return limit
     k_end = min(limit, max(k + 1, math.ceil(report_due / dt)))
