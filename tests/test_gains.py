@@ -99,13 +99,17 @@ def test_beta_rejections() -> None:
         RepetitiveController([1, 1], [1, 1], 1.0, [[1.0, 2.0], [2.0, 1.0]], 0.01, 1.0)
 
 
-def test_native_ticks_take_scalar_beta_only() -> None:
+def test_native_ticks_take_a_diagonal_beta_only() -> None:
     built = load_experiment("paper_2link").build()
     settings = SimSettings(duration=1.0, control_rate=1000)
     args = (built.reference, built.surface, 2)
     assert native_plan(settings, built.controller, *args) is not None
-    vector = RepetitiveController([5.0, 2.0], [25.0, 4.0], 5.0, [1.0, 0.5], 1e-3, 1.3)
-    assert native_plan(settings, vector, *args) is None
+    for beta in ([1.0, 0.5], [[1.0, 0.0], [0.0, 0.5]]):
+        diagonal = RepetitiveController([5.0, 2.0], [25.0, 4.0], 5.0, beta, 1e-3, 1.3)
+        assert native_plan(settings, diagonal, *args) is not None
+    coupled = RepetitiveController([5.0, 2.0], [25.0, 4.0], 5.0, [[1.0, 0.2], [0.2, 0.5]],
+                                   1e-3, 1.3)
+    assert native_plan(settings, coupled, *args) is None
 
 
 def test_v2_with_per_joint_beta_equal_to_scalar() -> None:

@@ -111,14 +111,17 @@ def test_native_ticks_reproduce_the_python_loop(
     ["controller.filter=gaussian", "controller.filter_cutoff=40", "controller.leakage=0.01"],
     ["controller.update=literal", "controller.filter=none"],
     ["controller.update=literal", "controller.filter=gaussian"],
-], ids=["causal-gaussian-leakage", "literal", "literal-gaussian"])
+    ["controller.beta=[1.0, 0.37]"],
+], ids=["causal-gaussian-leakage", "literal", "literal-gaussian", "per-joint-beta"])
 def test_native_ticks_reproduce_the_python_loop_with_every_learning_rule(
-    overrides: list[str],
+    overrides: list[str], kernel_calls: list[tuple[int, int]],
 ) -> None:
     """The update rules and the Q-filter act at cycle commits, in Python, on the buffers the
-    native ticks write: both paths give the same run and the same memory."""
+    native ticks write, and a per-joint β scales the increments: both paths give the same
+    run and the same memory."""
     b = ipb.load_experiment("paper_2link", overrides=["sim.duration=5", *overrides]).build()
     fast, controller, _ = _run(b, True)
+    assert kernel_calls
     memory = np.array(controller.memory)
     offset = np.array(controller.cycle_memory.phase_offset)
     slow, controller, _ = _run(b, False)

@@ -186,7 +186,7 @@ class TickPlan {
     cubic(ref_duration, q_hold.data(), v_unused.data());
   }
 
-  void set_memory(double alpha_, double beta_, double mem_dt_, double horizon_, Out memory_,
+  void set_memory(double alpha_, In beta_, double mem_dt_, double horizon_, Out memory_,
                   Out record_, Out record_phase_, OutBool recorded_, Out anchor_,
                   OutInt last_) {
     const size_t B = memory_.ndim() == 3 ? memory_.shape(0) : 0;
@@ -200,7 +200,7 @@ class TickPlan {
     learn = true;
     robots = static_cast<long>(B);
     alpha = alpha_;
-    nbeta = -beta_;
+    nbeta = -to_vec("beta", beta_, n);  // diagonal β, (n,)
     mem_dt = mem_dt_;
     horizon = horizon_;
     size = static_cast<long>(K);
@@ -267,7 +267,7 @@ class TickPlan {
       tau[i] += u[i];
       double w = (q[i] - qd[i]) * alpha;
       w += v[i] - vd[i];
-      w *= nbeta;
+      w *= nbeta[i];
       inc[i] = w;
     }
     record_phase.data()[cell] = s;
@@ -290,7 +290,8 @@ class TickPlan {
   double ref_duration;
   double nrm[3] = {}, pt[3] = {};
   bool learn = false;
-  double alpha = 0.0, nbeta = 0.0, mem_dt = 1.0, horizon = 0.0;
+  double alpha = 0.0, mem_dt = 1.0, horizon = 0.0;
+  Vec nbeta;  // −β (diagonal)
   long size = 0, robots = 0;  // K grid points, B robots of the memory
   Out memory, record, record_phase, anchor;
   OutBool recorded;

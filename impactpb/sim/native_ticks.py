@@ -2,8 +2,8 @@
 
 Eligible runs (``SimSettings.native_ticks``, on by default), single or batch: one step per
 tick, exactly the shipped :class:`~impactpb.control.PassivityPD` or
-:class:`~impactpb.control.RepetitiveController` with diagonal gains (a scalar β, no
-``torque_limit``), a :class:`~impactpb.reference.CubicImpactReference`, a
+:class:`~impactpb.control.RepetitiveController` with diagonal gains (a scalar or per-joint
+β, no ``torque_limit``), a :class:`~impactpb.reference.CubicImpactReference`, a
 :class:`~impactpb.surfaces.Plane` and an unperturbed plant: what
 :meth:`~impactpb.sim.kernel.RobotKernel.run_ticks` reproduces with the same float operations.
 While no robot has failed or is in sustained contact, the simulation loop hands the ticks up
@@ -56,8 +56,8 @@ def native_plan(
     kv, kp = ctrl.kv.diagonal, ctrl.kp.diagonal
     if kv is None or kp is None:
         return None
-    if isinstance(ctrl, RepetitiveController) and not isinstance(ctrl.beta, float):
-        return None  # the compiled ticks take the paper's scalar β only
+    if isinstance(ctrl, RepetitiveController) and ctrl.learning_gain.diagonal is None:
+        return None  # the compiled ticks take a diagonal β only
     if ctrl.torque_limit is not None:
         return None  # nor a saturated torque
     plan = TickPlan(
@@ -69,7 +69,8 @@ def native_plan(
     )
     if isinstance(ctrl, RepetitiveController):
         mem = ctrl.cycle_memory
-        plan.set_memory(ctrl.alpha, ctrl.beta, mem.dt, mem.horizon, *mem.buffers)
+        beta = np.ascontiguousarray(ctrl.learning_gain.diagonal, dtype=np.float64)
+        plan.set_memory(ctrl.alpha, beta, mem.dt, mem.horizon, *mem.buffers)
     return plan
 
 
