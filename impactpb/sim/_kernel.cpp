@@ -145,6 +145,20 @@ double max_abs(const double* x, int n, double m) {
   return m;
 }
 
+// Per-thread accumulators sit this many doubles apart: a cache line (no false sharing).
+constexpr size_t kCacheLine = 64 / sizeof(double);
+
+// max(0, x_t) over the threads' accumulators x_t = first[t * stride], NaN-sticky as max_abs.
+double max_over_threads(const double* first, size_t stride, int threads) {
+  double m = 0.0;
+  for (int tid = 0; tid < threads; ++tid) {
+    const double x = first[stride * static_cast<size_t>(tid)];
+    if (std::isnan(x)) return x;
+    m = std::max(m, x);
+  }
+  return m;
+}
+
 // ValueError unless no two of the arrays share memory.
 template <class A, size_t N>
 void check_all_disjoint(const std::array<const char*, N>& names, const std::array<const A*, N>& a) {
@@ -392,9 +406,7 @@ class Kernel {
     finite("h", h);
     if (threads < 1)
       throw nb::value_error(("threads: expected >= 1, got " + std::to_string(threads)).c_str());
-    // one accumulator per thread, a cache line apart (no false sharing between threads)
-    constexpr size_t kStride = 64 / sizeof(double);
-    std::vector<double> vmax(kStride * static_cast<size_t>(std::max(1, threads)), 0.0);
+    std::vector<double> vmax(kCacheLine * static_cast<size_t>(threads), 0.0);  // per thread
     {
       nb::gil_scoped_release release;
       std::lock_guard<std::mutex> lock(mutex_);
@@ -402,16 +414,11 @@ class Kernel {
         step_row(ws, q0.data() + b * n_, v0.data() + b * n_, tau.data() + b * n_, h,
                  q1.data() + b * n_, v1.data() + b * n_);
         tip_row(ws, q1.data() + b * n_, v1.data() + b * n_, tip.data() + b * 6);
-        double& m = vmax[kStride * static_cast<size_t>(tid)];
+        double& m = vmax[kCacheLine * static_cast<size_t>(tid)];
         m = max_abs(v1.data() + b * n_, n_, m);
       });
     }
-    double m = 0.0;
-    for (double x : vmax) {
-      if (std::isnan(x)) return x;
-      m = std::max(m, x);
-    }
-    return m;
+    return max_over_threads(vmax.data(), kCacheLine, threads);
   }
 
   // Ticks k0 <= k < k_end of the B robots (one step per tick) under plan p, as the Python
@@ -458,9 +465,9 @@ class Kernel {
       nb::gil_scoped_release release;
       std::lock_guard<std::mutex> lock(mutex_);
       const size_t nB = B * static_cast<size_t>(n_);
-      // per-thread accumulators, a cache line apart: max |q̇|, any event, all f finite
-      constexpr size_t kStride = 64 / sizeof(double);
-      std::vector<double> acc(3 * kStride * static_cast<size_t>(threads));
+      // per-thread accumulators: max |q̇|, events, non-finite f
+      const size_t stride = 3 * kCacheLine;
+      std::vector<double> acc(stride * static_cast<size_t>(threads));
       const double* tl = t_last.data();
       while (k < k_end) {
         const double t = static_cast<double>(k) * p.dt;
@@ -507,15 +514,15 @@ class Kernel {
             event = event || std::min(f0, fe) - (4.0 / 27.0) * slope <= mg;
           }
           need.data()[b] = event;
-          double* a = acc.data() + 3 * kStride * static_cast<size_t>(tid);
+          double* a = acc.data() + stride * static_cast<size_t>(tid);
           a[0] = max_abs(vn, n_, a[0]);  // as step()
           a[1] = a[1] + (event ? 1.0 : 0.0);
           a[2] = a[2] + (fe - fe == 0.0 ? 0.0 : 1.0);
         });
-        double vm = 0.0, events = 0.0, unfinite = 0.0;
+        const double vm = max_over_threads(acc.data(), stride, threads);
+        double events = 0.0, unfinite = 0.0;
         for (int tid = 0; tid < threads; ++tid) {
-          const double* a = acc.data() + 3 * kStride * static_cast<size_t>(tid);
-          vm = std::isnan(vm) ? vm : (std::isnan(a[0]) ? a[0] : std::max(vm, a[0]));
+          const double* a = acc.data() + stride * static_cast<size_t>(tid);
           events += a[1], unfinite += a[2];
         }
         if (log_row) {
