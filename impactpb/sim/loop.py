@@ -144,7 +144,6 @@ class _Run:
         self.force = np.zeros(batch)
         self.t_last = np.zeros(batch)
         self.failures = Failures(batch)
-        self.alive = self.failures.alive
         self.nan = np.full((batch, n), np.nan)
         self.events = EventRecording(
             self.recorder, reference, controller, self.gap, self.stepper.contact, self.tau,
@@ -263,8 +262,8 @@ class _Run:
         t_end = st.duration if k_new == ticks - 1 else (k_new + 1) * st.dt
         self._probe(t_end - t)
         self.steps += 1
-        f1, fd1, third1, margin = (a.copy() for a in self.next_gap)
-        self._events(t, t_end - t, self.tau, f1, fd1, third1, margin, self.need)
+        f1, fd1, third1 = (a.copy() for a in self.next_gap[:3])  # they become the state
+        self._events(t, t_end - t, self.tau, f1, fd1, third1, self.next_gap[3], self.need)
         self._check_divergence(t_end)
         return k_new + 1, True
 
@@ -282,10 +281,10 @@ class _Run:
             self.checked = True
         self.tau[:] = tau if self.io is None else self.io.actuate(tau)
         if self.failures.count:
-            self.tau[~self.alive] = np.nan
+            self.tau[~self.failures.alive] = np.nan
         self.force[:] = 0.0
         if self.stepper.in_contact.any():
-            for i in np.flatnonzero(self.stepper.in_contact & self.alive):
+            for i in np.flatnonzero(self.stepper.in_contact & self.failures.alive):
                 self.force[i] = self._contact_force(int(i), t)
         return phase, q_d, v_d
 
@@ -323,7 +322,7 @@ class _Run:
         """
         st = self.stepper
         (q, v), (q1, v1) = self.state
-        need &= self.alive
+        need &= self.failures.alive
         for i in np.flatnonzero(need):
             self.event_steps += 1
             gaps = (float(self.f[i]), float(self.fd[i]), float(f1[i]), float(fd1[i]))
@@ -352,7 +351,7 @@ class _Run:
         fsum = float(np.sum(self.f))  # a NaN/inf position shows in f
         if self.vmax <= limit and fsum - fsum == 0.0:
             return
-        for i, cause in divergences(*self.state[0], self.alive, limit, self.joint_names):
+        for i, cause in divergences(*self.state[0], self.failures.alive, limit, self.joint_names):
             self._fail(i, t, cause, diverged=True)
 
     def _fail(self, i: int, t: float, cause: str, diverged: bool = False) -> None:
@@ -370,7 +369,7 @@ class _Run:
     def _log_tick(self, t: float, phase: FloatArray, q_d: FloatArray, v_d: FloatArray) -> None:
         q, v = self.state[0]
         if self.failures.count:  # rows of a failed robot are NaN
-            dead = ~self.alive
+            dead = ~self.failures.alive
             q_d, v_d, phase = np.array(q_d), np.array(v_d), np.array(phase)
             q_d[dead] = v_d[dead] = np.nan
             phase[dead] = np.nan
