@@ -250,6 +250,31 @@ def test_late_in_60_s_the_decrease_meets_the_end_rule_uncertainty(
     assert _agrees(float(change[44]), "0.00006")
 
 
+@pytest.mark.slow
+def test_v2_over_200_and_600_s_as_the_readme_says() -> None:
+    """The README: over 200 s V2 falls at every cycle start in both planes; over 600 s it
+    rises at 163 of 598 cycle starts (vertical, at most 3.6e-05 J, from cycle start 252 on)
+    and once (horizontal, 0.0043 J at cycle start 538, where an impact falls on a tick and
+    max |Δq| jumps from 2.0e-5 to 3.9e-4 rad), while max |Δq| falls to 8.1e-6 / 3.2e-5 rad."""
+    for gravity in (VERTICAL, HORIZONTAL):
+        table = _cycle_table(gravity, 1000.0, 200.0)
+        assert (table.v2_rises, table.v2_compared) == (0, 198)
+    vertical, horizontal = (_cycle_table(g, 1000.0, 600.0) for g in (VERTICAL, HORIZONTAL))
+    up = _v2_changes(vertical)
+    assert (vertical.v2_rises, vertical.v2_compared) == (163, 598)
+    assert int(np.flatnonzero(up >= 0.0)[0]) + 1 == 252 and _agrees(up.max(), "3.6e-05")
+    assert _agrees(vertical.rows[-1].max_abs_dq, "8.1e-06")
+    assert _agrees(_v2_at_cycle_starts(vertical)[-1], "10.95")
+    up = _v2_changes(horizontal)
+    assert (horizontal.v2_rises, horizontal.v2_compared) == (1, 598)
+    assert (np.flatnonzero(up >= 0.0) + 1).tolist() == [538] and _agrees(up.max(), "0.0043")
+    before, after = horizontal.rows[537], horizontal.rows[538]  # cycles 538 and 539
+    assert _agrees(before.max_abs_dq, "2.0e-05") and _agrees(after.max_abs_dq, "3.9e-04")
+    assert _agrees(1000 * after.feedforward_peak_phase, "0.0000")
+    assert _agrees(before.feedforward_peak, "1.95") and _agrees(after.feedforward_peak, "2.99")
+    assert _agrees(horizontal.rows[-1].max_abs_dq, "3.2e-05")
+
+
 @pytest.mark.parametrize(("gravity", "count"), [(VERTICAL, "3 of 19"), (HORIZONTAL, "6 of 18")])
 def test_the_literal_law_v2_rises(gravity: str, count: str) -> None:
     """The README: with the literal law (33) V2 rises at 3 of 19 (vertical) and 6 of 18
