@@ -5,7 +5,8 @@
 * **one writer**: ``DIR.lock`` (a sibling of DIR) is created exclusively and holds the
   writer's pid. A second writer finds it and stops with :class:`RunDirBusyError` (an
   :class:`~impactpb.errors.InputError`: the CLI exits 2), unless it was asked to overwrite.
-  A lock whose pid no longer runs is stale and taken over.
+  A lock whose pid no longer runs is stale and taken over; :func:`remove_stale_lock` deletes
+  one that a writer killed after its commit left beside a complete DIR.
 * **whole or nothing**: everything is written into a staging sibling ``.DIR.staging-<pid>``
   and :meth:`RunDirectory.commit` puts it in place: a new DIR by one ``rename``, an existing
   one by an atomic exchange of the two directories (Linux ``renameat2(RENAME_EXCHANGE)``),
@@ -28,7 +29,7 @@ from types import TracebackType
 
 from impactpb.errors import InputError
 
-__all__ = ["RunDirBusyError", "RunDirectory"]
+__all__ = ["RunDirBusyError", "RunDirectory", "remove_stale_lock"]
 
 _RENAME_EXCHANGE = 2  # linux/fs.h
 _AT_FDCWD = -100
@@ -47,6 +48,33 @@ def _pid_alive(pid: int) -> bool:
         return False
     except PermissionError:  # pragma: no cover - another user's live process
         return True
+    return True
+
+
+def _lock_owner(lock: Path) -> int | None:
+    """The pid written in ``lock`` (-1 if empty), None if it cannot be read."""
+    try:
+        return int(lock.read_text().strip() or "-1")
+    except (OSError, ValueError):
+        return None
+
+
+def remove_stale_lock(directory: str | Path) -> bool:
+    """Delete ``DIR.lock`` if the process that holds it no longer runs; True if deleted.
+
+    A writer killed between its commit and its release (a SIGKILL) leaves the lock beside
+    a complete DIR, which a resumed sweep does not write again, so no later writer would
+    take the lock over.
+    """
+    path = Path(directory)
+    lock = path.with_name(path.name + ".lock")
+    if not lock.exists():
+        return False
+    owner = _lock_owner(lock)
+    if owner is not None and _pid_alive(owner):
+        return False
+    with contextlib.suppress(FileNotFoundError):
+        lock.unlink()
     return True
 
 
@@ -168,10 +196,7 @@ class RunDirectory:
                     shutil.rmtree(left, ignore_errors=True)
 
     def _owner(self) -> int | None:
-        try:
-            return int(self.lock.read_text().strip() or "-1")
-        except (OSError, ValueError):
-            return None
+        return _lock_owner(self.lock)
 
     def _release(self) -> None:
         if self._locked and self._owner() == os.getpid():

@@ -20,7 +20,7 @@ import pytest
 
 from impactpb.cli import main
 from impactpb.outputs import load_run
-from impactpb.run_dir import RunDirBusyError, RunDirectory
+from impactpb.run_dir import RunDirBusyError, RunDirectory, remove_stale_lock
 
 RUN = ["run", "passive_2link", "--quiet", "--no-figures"]
 
@@ -66,6 +66,21 @@ def test_a_stale_lock_is_taken_over(tmp_path: Path) -> None:
     assert main([*RUN, "--out", str(out), "--set", "sim.duration=0.1"]) == 0
     assert not out.with_name("run.lock").exists()
     assert load_run(out).trajectory.t[-1] == pytest.approx(0.1)
+
+
+def test_a_stale_lock_beside_a_complete_directory_is_removed(tmp_path: Path) -> None:
+    """A writer killed after its commit leaves DIR.lock: removed when its pid is gone, kept
+    while it runs (and nothing to do without a lock)."""
+    out = tmp_path / "point"
+    out.mkdir()
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    lock = out.with_name("point.lock")
+    lock.write_text(f"{os.getpid()}\n")
+    assert not remove_stale_lock(out) and lock.exists()
+    lock.write_text(f"{dead.pid}\n")
+    assert remove_stale_lock(out) and not lock.exists()
+    assert not remove_stale_lock(out)
 
 
 def _consistent(out: Path) -> float:

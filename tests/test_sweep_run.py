@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import csv
 import json
+import subprocess
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -64,8 +66,14 @@ def test_batched_points_equal_points_run_alone(batched: Any, tmp_path: Path) -> 
 
 def test_rerun_resumes_and_refuses_another_sweep(batched: Any) -> None:
     out, result = batched
+    # a worker SIGKILLed between its commit and its release leaves the point's lock
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    stale = out / "points" / "p00001.lock"
+    stale.write_text(f"{dead.pid}\n")
     again = run_sweep(load_sweep("paper_2link", AXES), out, OPTIONS, quiet=True)
     assert (again.skipped, again.ran, again.tasks) == (8, 0, 0)
+    assert not stale.exists()
     assert again.rows == result.rows
     other = CliAxes(grid=["controller.beta=0.5,3"], overrides=["sim.duration=2"])
     with pytest.raises(InputError, match="another sweep"):

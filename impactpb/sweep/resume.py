@@ -3,7 +3,9 @@
 A point is complete when its directory holds ``point.json`` (written last, and the whole
 directory renamed into place at once) recording the same overrides as the point: a
 directory that a killed worker or driver left half-written is only a hidden staging
-sibling, never a point directory, so it is not counted (the next writer removes it).
+sibling, never a point directory, so it is not counted (the next writer removes it). A
+complete point's lock whose writer was killed after the commit is removed here, since no
+later writer opens that point again.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from impactpb.run_dir import remove_stale_lock
 from impactpb.sweep.expansion import Point
 from impactpb.sweep.record import read_point
 
@@ -37,4 +40,5 @@ def completed_points(out: str | Path, points: Sequence[Point]) -> dict[int, dict
         record = read_point(root / point.id)
         if record is not None and record.get("overrides") == list(point.overrides):
             done[point.index] = record
+            remove_stale_lock(root / point.id)
     return done
