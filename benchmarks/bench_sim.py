@@ -152,6 +152,30 @@ def loadavg() -> list[float]:
     return [round(x, 2) for x in os.getloadavg()]
 
 
+def cpu_times() -> list[int] | None:
+    """The machine's CPU time counters of ``/proc/stat`` (jiffies), or None off Linux.
+
+    Order: user, nice, system, idle, iowait, irq, softirq, steal (time the hypervisor gave
+    this virtual machine's CPUs to others).
+    """
+    try:
+        first = Path("/proc/stat").read_text().splitlines()[0].split()
+    except (OSError, IndexError):
+        return None
+    if first[0] != "cpu" or len(first) < 9:
+        return None
+    return [int(x) for x in first[1:9]]
+
+
+def steal_fraction(start: list[int] | None, end: list[int] | None) -> float | None:
+    """Share of the CPU time between two :func:`cpu_times` readings that was stolen."""
+    if start is None or end is None:
+        return None
+    delta = [b - a for a, b in zip(start, end, strict=True)]
+    total = sum(delta)
+    return round(delta[7] / total, 3) if total > 0 else None
+
+
 def _cpu_model() -> str:
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
@@ -626,6 +650,7 @@ def run(preset: Preset, out_path: Path = RESULTS) -> dict[str, Any]:
     """Run every case of ``preset`` and write ``results.json``; returns its content."""
     cores = aba_floor.default_threads()
     t_start = time.perf_counter()
+    cpu_start = cpu_times()
     flag = {"full": "", "quick": " --quick"}.get(preset.name, f" ({preset.name} preset)")
     res: dict[str, Any] = {
         "mode": preset.name,
@@ -804,6 +829,7 @@ def run(preset: Preset, out_path: Path = RESULTS) -> dict[str, Any]:
             ),
             "simulator_available": api is not None,
             "loadavg_end": loadavg(),
+            "cpu_steal_fraction": steal_fraction(cpu_start, cpu_times()),
             "total_wall_s": round(time.perf_counter() - t_start, 1),
         }
     )
@@ -865,7 +891,8 @@ def table(res: dict[str, Any]) -> str:
         f"{_fmt(res['batch_ratio_to_floor'])} (shipped pd: "
         f"{_fmt(res['batch_shipped_ratio_to_floor'])}), "
         f"mujoco_ratio (ours / MuJoCo RK4) = {_fmt(res['mujoco_ratio'])}; "
-        f"load {res['loadavg_start']} → {res['loadavg_end']}"
+        f"load {res['loadavg_start']} → {res['loadavg_end']}, CPU time stolen by the "
+        f"hypervisor {_fmt(res.get('cpu_steal_fraction'), '.1%')}"
     )
     return "\n".join(lines)
 

@@ -40,6 +40,7 @@ KEYS = (
     "loadavg_end",
     "environment",
     "experiment_ratio_to_floor",
+    "cpu_steal_fraction",
 )
 
 
@@ -60,6 +61,18 @@ def test_tiny_preset_writes_the_keys(tmp_path: Path) -> None:
         assert saved["experiment"]["impacts"] == 20  # the shipped paper run, whole
     else:
         assert "simulator not available" in saved["single"]["pd"]["error"]
+
+
+def test_steal_fraction_is_the_steal_share_of_the_cpu_time_between_readings() -> None:
+    # user, nice, system, idle, iowait, irq, softirq, steal [jiffies]
+    start = [100, 0, 10, 500, 0, 0, 0, 40]
+    end = [400, 0, 30, 600, 0, 0, 0, 190]  # 300 + 20 + 100 + 150 = 570 elapsed, 150 stolen
+    assert bench_sim.steal_fraction(start, end) == round(150 / 570, 3)
+    assert bench_sim.steal_fraction(None, end) is None
+    assert bench_sim.steal_fraction(start, start) is None  # no time elapsed
+    now = bench_sim.cpu_times()
+    if now is not None:  # Linux
+        assert len(now) == 8 and all(x >= 0 for x in now)
 
 
 def test_mujoco_model_matches_urdf() -> None:
