@@ -13,6 +13,7 @@ Pinocchio-heavy modules are imported inside the functions.
 
 from __future__ import annotations
 
+from functools import partial
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -68,6 +69,11 @@ def _other_arm(robot: Robot, rc: RobotConfig, urdf: str) -> Robot:
     return other
 
 
+def _visual_of(robot: Robot) -> tuple[Any, str | None]:
+    """``robot``'s visual geometry and why it is None (built on its first use)."""
+    return robot.visual_model, robot.visual_error
+
+
 def plant_robot(robot: Robot, pc: PlantConfig, rc: RobotConfig | None = None) -> Robot:
     """The plant's arm: another URDF, scaled links, viscous friction added to D.
 
@@ -104,7 +110,7 @@ def plant_robot(robot: Robot, pc: PlantConfig, rc: RobotConfig | None = None) ->
             model.inertias[j] = pin.Inertia(body.mass * ms[k], body.lever,
                                             body.inertia * inertia[k])
     damping = np.asarray(robot.damping) + _per_joint(viscous, "plant.friction.viscous", n)
-    return Robot(model, robot.tip_frame, visual_model=robot.visual_model,
+    return Robot(model, robot.tip_frame, visual_source=partial(_visual_of, robot),
                  gravity=robot.gravity, damping=damping, name=robot.name,
                  urdf_path=robot.urdf_path, package_dirs=robot.package_dirs,
                  armature=robot.armature)

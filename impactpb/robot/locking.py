@@ -21,48 +21,55 @@ LockedJoints = Sequence[str] | Mapping[str, float]
 
 
 def lock_joints(
-    path: Path,
-    model: pin.Model,
-    visual_model: pin.GeometryModel | None,
-    locked_joints: LockedJoints | None,
-) -> tuple[pin.Model, pin.GeometryModel | None, dict[str, float]]:
+    path: Path, model: pin.Model, locked_joints: LockedJoints | None
+) -> tuple[pin.Model, dict[str, float]]:
     """Lock joints with ``pin.buildReducedModel`` at a given or the neutral value.
 
     Args:
         path: The URDF, for the error messages.
         model: The full model.
-        visual_model: Its visual geometry, or None.
         locked_joints: Names (locked at the neutral value) or ``{name: value}`` [rad]/[m];
             None or empty locks nothing.
 
     Returns:
-        The reduced model, the reduced visual geometry (None when there was none) and the
-        joints locked with their value [rad] or [m].
+        The reduced model and the joints locked with their value [rad] or [m] (the model
+        itself and ``{}`` when nothing is locked).
 
     Raises:
         URDFError: A bare string, an unknown joint, a non-numeric value or one outside the
             joint limits, every joint locked, or Pinocchio refusing the reduction.
     """
     if not locked_joints:
-        return model, visual_model, {}
+        return model, {}
     values = _lock_values(path, model, _requested(path, locked_joints))
     movable = model.njoints - 1
     if len(values) == movable:
         raise URDFError(path, "locked_joints: every joint is locked, nothing is left to move")
-    q_ref = pin.neutral(model)
-    for name, value in values.items():
-        q_ref[model.joints[model.getJointId(name)].idx_q] = value
-    ids = sorted(model.getJointId(name) for name in values)
+    ids, q_ref = reduction(model, values)
     try:
-        if visual_model is None:
-            return pin.buildReducedModel(model, ids, q_ref), None, values
-        reduced, reduced_visual = pin.buildReducedModel(model, visual_model, ids, q_ref)
+        return pin.buildReducedModel(model, ids, q_ref), values
     except (ValueError, RuntimeError) as err:
         # e.g. a joint and a link sharing one name make Pinocchio's frame lookup ambiguous
         raise URDFError(
             path, f"locked_joints: Pinocchio cannot lock {sorted(values)}: {err}"
         ) from err
-    return reduced, reduced_visual, values
+
+
+def reduction(model: pin.Model, values: Mapping[str, float]) -> tuple[list[int], Any]:
+    """The joint ids and the configuration ``pin.buildReducedModel`` locks ``values`` with.
+
+    Args:
+        model: The full model.
+        values: Checked ``{joint name: value}`` [rad] or [m] (from :func:`lock_joints`).
+
+    Returns:
+        The sorted ids of the locked joints and the full configuration (nq,): neutral, with
+        each locked joint at its value.
+    """
+    q_ref = pin.neutral(model)
+    for name, value in values.items():
+        q_ref[model.joints[model.getJointId(name)].idx_q] = value
+    return sorted(model.getJointId(name) for name in values), q_ref
 
 
 def _requested(path: Path, locked_joints: LockedJoints) -> dict[str, Any]:

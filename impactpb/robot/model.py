@@ -20,7 +20,7 @@ pools (:class:`impactpb.threads.ModelPools`) copy it when first created.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -41,6 +41,9 @@ from impactpb.robot.model_checks import (
 from impactpb.threads import ModelPools
 
 DEFAULT_GRAVITY = (0.0, 0.0, -9.81)
+
+#: Builds a robot's visual geometry on request: ``() -> (GeometryModel or None, why None)``.
+VisualSource = Callable[[], "tuple[pin.GeometryModel | None, str | None]"]
 """Gravity of a robot built without one: −z [m/s²]."""
 
 
@@ -57,6 +60,7 @@ class RobotModel:
         tip_frame: str,
         *,
         visual_model: pin.GeometryModel | None = None,
+        visual_source: VisualSource | None = None,
         gravity: ArrayLike = DEFAULT_GRAVITY,
         damping: ArrayLike | None = None,
         name: str | None = None,
@@ -70,6 +74,8 @@ class RobotModel:
             model: A fixed-base model whose joints all have nq == nv == 1; copied.
             tip_frame: Name of the frame that strikes the surface.
             visual_model: Visual geometry for the viewer, or None.
+            visual_source: Instead of ``visual_model``, a :data:`VisualSource` called on the
+                first access of :attr:`visual_model` (loading meshes is slow; only viewers do).
             gravity: Gravity vector in the world frame (3,) [m/s²]; written into
                 ``model.gravity``.
             damping: Viscous joint damping D, diagonal (n,) [N·m·s/rad] or [N·s/m] for a
@@ -102,6 +108,7 @@ class RobotModel:
         self._data = model.createData()
         self._pools = ModelPools(model)  # the batched dynamics' threads (impactpb.threads)
         self._visual_model = visual_model
+        self._visual_source = visual_source
         self._package_dirs = tuple(str(d) for d in package_dirs)
         self._converted_joints: tuple[str, ...] = ()
         self._locked_joints: Mapping[str, float] = {}
@@ -144,13 +151,17 @@ class RobotModel:
 
     @property
     def visual_model(self) -> pin.GeometryModel | None:
-        """Visual geometry, or None when the meshes could not be resolved."""
+        """Visual geometry, or None when the meshes could not be resolved (built on first use)."""
+        if self._visual_source is not None:
+            built, error = self._visual_source()
+            self._visual_model, self._visual_source = built, None
+            self._visual_error = error or "no visual model"
         return self._visual_model
 
     @property
     def visual_error(self) -> str | None:
         """Why ``visual_model`` is None, else None."""
-        return None if self._visual_model is not None else self._visual_error
+        return None if self.visual_model is not None else self._visual_error
 
     @property
     def name(self) -> str:

@@ -54,7 +54,8 @@ class Robot(RobotDynamics, TipKinematics):
         The file is validated first (see :mod:`impactpb.robot.urdf`): continuous joints
         become unlimited revolute joints, floating/planar joints are rejected, link inertias
         must be physically valid. Meshes are resolved through ``package_dirs``; when they
-        cannot be, ``visual_model`` is None and ``visual_error`` says why (loading succeeds).
+        cannot be, a warning says so, ``visual_model`` is None and ``visual_error`` says why
+        (loading succeeds). The meshes are loaded on the first access of ``visual_model``.
 
         Args:
             path: The URDF file.
@@ -83,7 +84,7 @@ class Robot(RobotDynamics, TipKinematics):
         robot = cls(
             loaded.model,
             tip_frame,
-            visual_model=loaded.visual_model,
+            visual_source=None if loaded.visual is None else loaded.visual.build,
             gravity=gravity,
             damping=damping,
             name=name or loaded.robot_name,
@@ -93,7 +94,6 @@ class Robot(RobotDynamics, TipKinematics):
         )
         robot._converted_joints = loaded.converted_joints
         robot._locked_joints = dict(loaded.locked_joints)
-        robot._visual_error = loaded.visual_error
         return robot
 
     @classmethod

@@ -18,14 +18,15 @@ only then is the Pinocchio model built from the (possibly converted) XML. Rules 
 - ``<dynamics damping>`` is read into ``model.damping`` (the default of ``Robot.damping``);
   ``<dynamics friction>`` (Coulomb) is read into ``model.friction`` (``Robot.urdf_friction``)
   but not modelled. URDF has no armature: ``model.armature`` is zero.
-- A mesh file that cannot be found (``package://`` resolved against the package dirs) leaves
-  ``visual_model`` None and a :class:`UserWarning` naming the file and every package dir
-  searched (the scene would otherwise silently draw the arm as a skeleton of spheres).
+- The meshes are loaded only when the visual geometry is first asked for
+  (:mod:`impactpb.robot.visual_geometry`). A mesh file that cannot be found (``package://``
+  resolved against the package dirs) is warned about at load, naming the file and every
+  package dir searched, and leaves ``visual_model`` None (the scene would otherwise silently
+  draw the arm as a skeleton of spheres).
 """
 
 from __future__ import annotations
 
-import warnings
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -39,6 +40,7 @@ from impactpb.robot.frames import ExtraFrames, add_frames
 from impactpb.robot.locking import LockedJoints, lock_joints
 from impactpb.robot.urdf_validation import validate
 from impactpb.robot.urdf_xml import parse
+from impactpb.robot.visual_geometry import VisualGeometry, visual_geometry
 
 
 @dataclass(frozen=True)
@@ -47,8 +49,8 @@ class LoadedURDF:
 
     Attributes:
         model: The (reduced) kinematic/dynamic model.
-        visual_model: Visual geometry, or None when it could not be built.
-        visual_error: Why the visual geometry is None (e.g. a mesh not found), else None.
+        visual: How to build the visual geometry (meshes are loaded on request), or None
+            when it was not requested.
         robot_name: The ``<robot name=...>`` attribute.
         converted_joints: Names of ``continuous`` joints converted to unlimited revolute.
         unlimited_joints: Names of joints whose limits were set to ±inf (converted joints and
@@ -58,8 +60,7 @@ class LoadedURDF:
     """
 
     model: pin.Model
-    visual_model: pin.GeometryModel | None
-    visual_error: str | None
+    visual: VisualGeometry | None
     robot_name: str
     converted_joints: tuple[str, ...]
     unlimited_joints: tuple[str, ...]
@@ -112,8 +113,9 @@ def load_urdf(
             (locked at the neutral value 0) or a mapping name → value [rad] or [m].
         extra_frames: Operational frames to add after locking,
             ``{name: (parent_frame, (x, y, z) [m] in the parent frame)}``.
-        visual: Build the visual GeometryModel (loads meshes). When False, or when the
-            geometry cannot be built, ``visual_model`` is None.
+        visual: Keep a :class:`~impactpb.robot.visual_geometry.VisualGeometry` that builds
+            the visual GeometryModel on request (checking now that every mesh file exists);
+            False: none.
 
     Returns:
         The models and what was converted.
@@ -134,19 +136,14 @@ def load_urdf(
     unlimited = tuple(converted) + tuple(placeholder_limits)
     _make_unlimited(model, unlimited)
     dirs = _package_dirs(urdf_path, package_dirs)
-    if visual:
-        visual_model, visual_error = _build_visual(model, xml, dirs, urdf_path, root)
-    else:
-        visual_model, visual_error = None, "visual geometry not requested"
-    model, visual_model, locked = lock_joints(urdf_path, model, visual_model, locked_joints)
+    model, locked = lock_joints(urdf_path, model, locked_joints)
     _refuse_free_mimic_joints(urdf_path, root, model)
     if extra_frames:
         add_frames(urdf_path, model, extra_frames)
 
     return LoadedURDF(
         model=model,
-        visual_model=visual_model,
-        visual_error=visual_error,
+        visual=visual_geometry(root, xml, dirs, urdf_path, locked) if visual else None,
         robot_name=robot_name,
         converted_joints=tuple(converted),
         unlimited_joints=unlimited,
@@ -204,40 +201,6 @@ def _absolutise_mesh_paths(root: ET.Element, folder: Path) -> None:
         mesh.set("filename", str((folder / filename).resolve()))
 
 
-def _mesh_found(filename: str, dirs: Sequence[str]) -> bool:
-    """Whether a (absolutised) mesh file name resolves to an existing file."""
-    if filename.startswith("package://"):
-        rest = filename[len("package://"):]
-        return any((Path(d) / rest).is_file() for d in dirs)
-    if filename.startswith("file://"):
-        filename = filename[len("file://"):]
-    return "://" in filename or Path(filename).is_file()  # other schemes: not checked
-
-
-def missing_meshes(root: ET.Element, dirs: Sequence[str]) -> list[str]:
-    """The mesh file names of the (absolutised) URDF that no package dir resolves, in order.
-
-    ``package://<pkg>/<path>`` is looked up as ``<dir>/<pkg>/<path>`` in each package dir
-    (as Pinocchio does); a plain path must exist.
-    """
-    out: list[str] = []
-    for mesh in root.iter("mesh"):
-        filename = str(mesh.get("filename") or "")
-        if filename and filename not in out and not _mesh_found(filename, dirs):
-            out.append(filename)
-    return out
-
-
-def mesh_warning(path: Path, missing: Sequence[str], dirs: Sequence[str]) -> str:
-    """The warning for missing mesh files: the first files, the count and the dirs searched."""
-    shown = ", ".join(missing[:3]) + (f" (and {len(missing) - 3} more)" if len(missing) > 3
-                                      else "")
-    searched = ", ".join(dirs) if dirs else "none"
-    return (f"{path.name}: mesh file {shown} not found; package dirs searched: {searched} "
-            "(robot.package_dirs); the arm has no visual geometry and the 3D scene draws "
-            "it as a skeleton of spheres")
-
-
 # --------------------------------------------------------------------------------------------
 # Building the Pinocchio models
 # --------------------------------------------------------------------------------------------
@@ -257,23 +220,3 @@ def _make_unlimited(model: pin.Model, joint_names: Sequence[str]) -> None:
         idx_q = model.joints[model.getJointId(joint_name)].idx_q
         model.lowerPositionLimit[idx_q] = -np.inf
         model.upperPositionLimit[idx_q] = np.inf
-
-
-def _build_visual(
-    model: pin.Model, xml: str, package_dirs: Sequence[str], path: Path, root: ET.Element
-) -> tuple[pin.GeometryModel | None, str | None]:
-    """The visual geometry and None, or None and why it could not be built (a mesh missing).
-
-    A missing mesh file also warns (:func:`mesh_warning`: the file and the dirs searched).
-    """
-    missing = missing_meshes(root, package_dirs)
-    if missing:
-        message = mesh_warning(path, missing, package_dirs)
-        warnings.warn(message, UserWarning, stacklevel=4)
-    try:
-        visual_model = pin.buildGeomFromUrdfString(
-            model, xml, pin.GeometryType.VISUAL, package_dirs=list(package_dirs)
-        )
-    except (ValueError, RuntimeError, OSError) as err:
-        return None, message if missing else str(err)
-    return visual_model, None
