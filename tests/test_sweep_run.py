@@ -94,6 +94,17 @@ def test_summary_files(batched: Any) -> None:
                                   and r["cycles_outside_19"] == 0)
 
 
+def test_an_arm_with_derived_gains_sweeps(tmp_path: Path) -> None:
+    """``gains: auto`` leaves the config's gains empty: V2 takes the built controller's."""
+    axes = CliAxes(scale=["initial.dq=0.5,1"], overrides=["sim.duration=1.5"])
+    zoo_ur5 = Path(__file__).resolve().parents[1] / "configs" / "zoo" / "ur5.yaml"
+    result = run_sweep(load_sweep(zoo_ur5, axes), tmp_path / "s", OPTIONS, quiet=True)
+    assert (result.total, result.failed) == (2, 0)
+    for row in result.rows:
+        assert row["status"] == "ok" and row["impacts"] >= 1
+        assert 0.0 < row["v2_ratio"] < 1.0
+
+
 def test_failing_points_are_recorded_not_dropped(tmp_path: Path) -> None:
     axes = CliAxes(grid=["impact.restitution=0.5,1.5", "sim.max_speed=1000,0.5"],
                    overrides=["sim.duration=0.5"])

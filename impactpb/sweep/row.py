@@ -51,16 +51,22 @@ def tick_rows(traj: Any) -> Any:
 
 
 def _v2_ratio(built: Any, view: Any) -> float | None:
-    """V2(t_sK⁺)/V2(0) of eq. (34), both integrals, on the tick rows; None without learning."""
-    from impactpb.analysis import lyapunov_v2
+    """V2(t_sK⁺)/V2(0) of eq. (34), both integrals, on the tick rows; None without learning.
 
-    ctl = built.experiment.config.controller
-    if getattr(ctl, "type", None) != "repetitive" or built.reference is None:
+    The gains are the built controller's: the config's, or those derived from the arm
+    (``gains: auto``, whose config fields are empty).
+    """
+    from impactpb.analysis import lyapunov_v2
+    from impactpb.control import RepetitiveController
+
+    ctl = built.controller
+    if not isinstance(ctl, RepetitiveController) or built.reference is None:
         return None
     impacts = view.impact_t[np.isfinite(view.impact_t)]
     if impacts.size == 0 or view.t.size < 2:
         return None
-    v2 = lyapunov_v2(built.robot, view, built.reference, ctl.kp, ctl.kv, ctl.alpha, ctl.beta)
+    v2 = lyapunov_v2(built.robot, view, built.reference, ctl.kp.matrix, ctl.kv.matrix,
+                     ctl.alpha, ctl.learning_gain.matrix)
     row = min(int(np.searchsorted(view.t, impacts[-1], side="right")), view.t.size - 1)
     ratio = float(v2[row] / v2[0]) if v2[0] > 0 else math.nan
     return ratio if math.isfinite(ratio) else None
