@@ -196,6 +196,21 @@ def test_check_prints_the_papers_conditions_and_35_violated() -> None:
     assert out.strip().endswith("ok: the config is valid")
 
 
+@pytest.mark.parametrize(("name", "overrides"), [
+    ("paper_2link_pd", []), ("paper_2link", ["controller.beta=0"])])
+def test_check_prints_every_margin_of_a_pd_and_of_beta_zero(name: str,
+                                                             overrides: list[str]) -> None:
+    """A PD's V (21) margins are α_max/α for V's own α; β = 0 leaves (35) unbounded."""
+    args = ["check", name] + [x for o in overrides for x in ("--set", o)]
+    code, out, err = run_cli(args)
+    assert code == 0, err
+    assert out.strip().endswith("ok: the config is valid")
+    v21 = next(line for line in out.splitlines() if line.strip().startswith("(21)"))
+    assert "inf" not in v21 and v21.endswith(": holds")
+    if overrides:
+        assert "Kv + d - beta = 5 (margin inf)" in out
+
+
 def test_check_describes_the_learning_update_before_and_after_its_options() -> None:
     from impactpb.cli.check import _describe_controller
 

@@ -257,6 +257,18 @@ def test_pd_metrics_estimate_c12_and_have_no_35(tmp_path: Path) -> None:
     assert all(b <= summary["c12"] * a + summary["c13"] + 1e-12 for a, b in zip(v, v[1:]))
     assert metrics["conditions"]["35"] is None and metrics["conditions"]["21"]["holds"]
     assert all(c["v2_post"] is None for c in metrics["cycles"])
+    # (21) per joint: α_max/α for V's α (½ min λ(R⁻¹Kv)), α_max = (Kv + √(Kv² + 4 M Kp))/2M
+    from impactpb.config.gains_from_arm import inertia_along_reference
+
+    mats = inertia_along_reference(built.robot, built.reference).matrices
+    kv, kp = np.array([5.0, 2.0]), np.array([25.0, 4.0])
+    alpha = 0.5 * min(np.linalg.eigvals(np.linalg.solve(r, np.diag(kv))).real.min()
+                      for r in mats)
+    m_max = np.max([np.diag(r) for r in mats], axis=0)
+    bound = (kv + np.sqrt(kv**2 + 4.0 * m_max * kp)) / (2.0 * m_max)
+    c21 = metrics["conditions"]["21"]
+    assert c21["alpha"] == pytest.approx(alpha)
+    assert [j["margin"] for j in c21["per_joint"]] == pytest.approx(bound / alpha)
 
 
 def test_metrics_without_the_built_experiment_have_no_stability_block() -> None:

@@ -112,6 +112,11 @@ def _verdict(holds: bool) -> str:
     return "holds" if holds else "VIOLATED"
 
 
+def _margin(x: float | None) -> str:
+    """A margin of the conditions block: None is a bound / 0 (nothing to bound)."""
+    return "inf" if x is None else f"{x:.3g}"
+
+
 def _print_conditions(built: BuiltExperiment, gains: ControllerGains | None) -> None:
     """The paper's conditions (13), (14), (21), (35), each ``holds`` or ``VIOLATED``.
 
@@ -128,14 +133,14 @@ def _print_conditions(built: BuiltExperiment, gains: ControllerGains | None) -> 
     print("  (19) Td - Ts < T_i < Td + Ts: checked on the run (metrics.json conditions.19)")
     if c["21"] is not None:
         v = c["21"]
-        joints = ", ".join(f"{p['joint']} {p['margin']:.3g}" for p in v["per_joint"])
+        joints = ", ".join(f"{p['joint']} {_margin(p['margin'])}" for p in v["per_joint"])
         print(f"  (21) V positive definite, alpha = {v['alpha']:.4g} 1/s: alpha_max/alpha "
               f"{joints}; min eig(Kp + a Kv - a^2 R) = {v['min_eigenvalue']:.4g}: "
               f"{_verdict(v['holds'])}")
     for p in [] if c["35"] is None else c["35"]["per_joint"]:
         print(f"  (35) {p['joint']}: Kv + d - beta = {p['kv_plus_d_minus_beta']:.4g} (margin "
-              f"{p['margin_v']:.3g}), alpha Kp - beta alpha^2 = "
-              f"{p['alpha_kp_minus_beta_alpha2']:.4g} (margin {p['margin_p']:.3g}): "
+              f"{_margin(p['margin_v'])}), alpha Kp - beta alpha^2 = "
+              f"{p['alpha_kp_minus_beta_alpha2']:.4g} (margin {_margin(p['margin_p'])}): "
               f"{_verdict(p['holds'])}")
 
 

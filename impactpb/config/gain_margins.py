@@ -47,6 +47,7 @@ from impactpb.errors import ConfigError
 __all__ = [
     "MIN_CYCLE_RATIO",
     "GainMargins",
+    "alpha_max",
     "check_period_for_stroke",
     "check_sampled_stability",
     "coupled_margin_holds",
@@ -109,6 +110,18 @@ def _alpha_r(inertia: InertiaAlongReference, kv: FloatArray) -> float:
                      for r in inertia.matrices))
 
 
+def alpha_max(inertia: InertiaAlongReference, kv: ArrayLike, kp: ArrayLike) -> FloatArray:
+    """Per joint, the largest α keeping V (21) positive definite [1/s], (n,).
+
+    ``α_max = (K_v + √(K_v² + 4 M K_p)) / (2M)`` with the diagonal gains and M the joint's
+    largest diagonal inertia along the reference.
+    """
+    n = inertia.n
+    kv_d, kp_d = np.diag(_matrix(kv, n)), np.diag(_matrix(kp, n))
+    m_max = inertia.diag_max
+    return np.asarray((kv_d + np.sqrt(kv_d * kv_d + 4.0 * m_max * kp_d)) / (2.0 * m_max))
+
+
 def _ratio(bound: FloatArray, value: FloatArray) -> FloatArray:
     """``bound / value`` with ``inf`` where the value is 0."""
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -162,7 +175,6 @@ def gain_margins(inertia: InertiaAlongReference, dt: float, kv: ArrayLike, kp: A
     b = kv_d * dt / m
     a = 0.0 if alpha is None else float(alpha)
     beta_d = np.zeros(n) if beta is None else np.diag(_matrix(beta, n)).copy()
-    alpha_max = (kv_d + np.sqrt(kv_d * kv_d + 4.0 * m_max * kp_d)) / (2.0 * m_max)
     m_learn = inertia.diag_min if update == "literal" else inertia.effective_min
     nyquist = np.array([learning_growth(m_learn[j], inertia.damping[j], kv_d[j], kp_d[j], a,
                                         dt, beta_d[j], update)
@@ -173,7 +185,7 @@ def gain_margins(inertia: InertiaAlongReference, dt: float, kv: ArrayLike, kp: A
     return GainMargins(
         pd_v=_ratio(np.full(n, 2.0), b), pd_p=_ratio(2.0 * (kv_d + inertia.damping), kp_d * dt),
         coupled=0.0 if lowest is None else 1.0 / (dt * lowest),
-        v21=_ratio(alpha_max, np.full(n, a)), vdot=_ratio(kv_d, a * m_max),
+        v21=_ratio(alpha_max(inertia, kv_m, kp_m), np.full(n, a)), vdot=_ratio(kv_d, a * m_max),
         vdot_coupled=np.inf if a == 0.0 else _alpha_r(inertia, kv_m) / a,
         c35_v=_ratio(kv_d + inertia.damping, beta_d), c35_p=_ratio(kp_d, a * beta_d),
         nyquist=np.asarray(nyquist, dtype=np.float64),

@@ -124,14 +124,20 @@ def _per_joint_35(g: ControllerGains, alpha: float) -> tuple[list[dict[str, Any]
 
 
 def _condition_21(g: ControllerGains, alpha: float) -> dict[str, Any]:
-    """V (21) positive definite: per joint α < α_max, coupled λ_min(K_p + αK_v − α²R)."""
-    from impactpb.analysis.lyapunov import gain_matrix
+    """V (21) positive definite: per joint α < α_max, coupled λ_min(K_p + αK_v − α²R).
 
-    assert g.inertia is not None and g.margins is not None
+    ``alpha`` is V's α: the controller's, or for a PD the one of :func:`_analysis_alpha`
+    (the margins of ``g`` are for the controller's α, none for a PD).
+    """
+    from impactpb.analysis.lyapunov import gain_matrix
+    from impactpb.config.gain_margins import alpha_max
+
+    assert g.inertia is not None
     kv, kp = gain_matrix(g.kv, g.inertia.n), gain_matrix(g.kp, g.inertia.n)
     lam = min(float(np.min(np.linalg.eigvalsh(kp + alpha * kv - alpha * alpha * r)))
               for r in g.inertia.matrices)
-    per_joint = [{"joint": name, "margin": _finite(g.margins.v21[j])}
+    bound = alpha_max(g.inertia, kv, kp)
+    per_joint = [{"joint": name, "margin": _finite(bound[j] / alpha) if alpha > 0 else None}
                  for j, name in enumerate(g.inertia.joint_names)]
     return {"alpha": alpha, "per_joint": per_joint, "min_eigenvalue": lam,
             "holds": bool(lam > 0.0)}
