@@ -90,7 +90,9 @@ class SimConfig(StrictModel):
     substeps: int = Field(default=1, ge=1, description="RK4 steps per control tick [-].")
     threads: int | None = Field(
         default=None, ge=1,
-        description="Threads of the batched dynamics (abaInParallel) [-]; null = all cores.",
+        description="OpenMP threads of the simulator's compiled kernel, shared by the "
+        "robots of a batch (at most one per robot) [-]; null = 1 below 256 robots, else "
+        "OMP_NUM_THREADS when set, else every core.",
     )
     contact_speed: float = Field(
         default=1e-3, ge=0,
