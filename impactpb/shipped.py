@@ -7,9 +7,11 @@ config refers to its URDF by a path relative to itself (``../robots/uemura_2link
 which resolves inside the package as well as in a checkout.
 
 Names are file stems: ``paper_2link`` is ``configs/paper_2link.yaml`` (the suffix may be
-given too). The files are located with :func:`importlib.resources.files`, and returned as
-filesystem paths: configs refer to URDFs by relative path, so the package must be installed
-as files (not zipped), which pip always does.
+given too); the configs of the folders :data:`CONFIG_GROUPS` are named with their folder,
+``zoo/ur5`` for ``configs/zoo/ur5.yaml``. The files are located with
+:func:`importlib.resources.files`, and returned as filesystem paths: configs refer to
+URDFs by relative path, so the package must be installed as files (not zipped), which pip
+always does.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from pathlib import Path
 from impactpb.errors import UnknownShippedFileError
 
 __all__ = [
+    "CONFIG_GROUPS",
     "CONFIG_SUFFIX",
     "ROBOT_SUFFIX",
     "config_path",
@@ -34,32 +37,42 @@ CONFIG_SUFFIX = ".yaml"
 ROBOT_SUFFIX = ".urdf"
 """Suffix of a shipped robot description."""
 
+CONFIG_GROUPS = ("zoo", "studies")
+"""Folders of ``configs/`` whose experiment configs are shipped too, as ``<folder>/<stem>``
+(one per catalogue arm; the robustness studies). ``configs/sweeps/`` holds sweep files."""
+
 
 def _folder(name: str) -> Path:
     return Path(str(files("impactpb") / name))
 
 
-def _names(folder: str, suffix: str) -> list[str]:
-    root = _folder(folder)
+def _stems(root: Path, suffix: str) -> list[str]:
     if not root.is_dir():  # pragma: no cover - a broken installation
         return []
     return sorted(p.name[: -len(suffix)] for p in root.iterdir()
                   if p.name.endswith(suffix) and p.is_file())
 
 
+def _names(folder: str, suffix: str, groups: tuple[str, ...] = ()) -> list[str]:
+    """The folder's stems, then ``group/stem`` for each of its subfolders ``groups``."""
+    root = _folder(folder)
+    return _stems(root, suffix) + [f"{group}/{stem}" for group in groups
+                                   for stem in _stems(root / group, suffix)]
+
+
 def _lookup(kind: str, folder: str, suffix: str, name: str) -> Path:
     stem = str(name)
     if stem.endswith(suffix):
         stem = stem[: -len(suffix)]
-    available = _names(folder, suffix)
-    if stem not in available:  # also rejects names with a folder part ("a/b", "..")
+    available = _names(folder, suffix, CONFIG_GROUPS if kind == "config" else ())
+    if stem not in available:  # also rejects any other folder part ("a/b", "..")
         raise UnknownShippedFileError(kind, str(name), available)
     return _folder(folder) / f"{stem}{suffix}"
 
 
 def shipped_configs() -> list[str]:
-    """Names of the shipped experiment configs, sorted (e.g. ``paper_2link``)."""
-    return _names("configs", CONFIG_SUFFIX)
+    """Names of the shipped experiment configs (``paper_2link``, then ``zoo/ur5``, ...)."""
+    return _names("configs", CONFIG_SUFFIX, CONFIG_GROUPS)
 
 
 def shipped_robots() -> list[str]:
@@ -71,7 +84,7 @@ def config_path(name: str) -> Path:
     """The file of a shipped experiment config.
 
     Args:
-        name: Config name, with or without ``.yaml`` (``paper_2link``).
+        name: Config name, with or without ``.yaml`` (``paper_2link``, ``zoo/ur5``).
 
     Returns:
         The path of ``impactpb/configs/<name>.yaml``.

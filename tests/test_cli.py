@@ -255,6 +255,18 @@ def test_configs_lists_the_shipped_configs(tmp_path: Path,
     assert f"in {config_path('paper_2link').parent}" in out
 
 
+def test_run_a_zoo_config_by_name_from_anywhere(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)  # no configs/ folder here
+    code, out, err = run_cli(["run", "zoo/ur5", "--quiet", "--no-figures", "--out", "r",
+                              "--set", "sim.duration=0.3"])
+    assert code == 0, err
+    assert (tmp_path / "r" / "metrics.json").is_file()
+    code, out, err = run_cli(["check", "zoo/nope"])
+    assert code == 2 and "nor a shipped config of that name" in err and "zoo/ur5" in err
+
+
 def test_check_and_run_a_shipped_config_by_name(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:

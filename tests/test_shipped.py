@@ -16,7 +16,12 @@ REPO = Path(__file__).resolve().parent.parent
 
 def test_the_shipped_configs_are_the_package_folder() -> None:
     names = shipped.shipped_configs()
-    assert names == sorted(p.stem for p in (PACKAGE / "configs").glob("*.yaml"))
+    top = sorted(p.stem for p in (PACKAGE / "configs").glob("*.yaml"))
+    groups = [f"{g}/{p.stem}" for g in ("zoo", "studies")
+              for p in sorted((PACKAGE / "configs" / g).glob("*.yaml"))]
+    assert names == top + groups
+    assert {"zoo/ur5", "zoo/panda", "studies/h_noise"} <= set(names)
+    assert not any(name.startswith("sweeps/") for name in names)  # sweep files, not configs
     assert {"paper_2link", "paper_2link_pd", "passive_2link", "ur5_hammer_table",
             "panda_strike_sphere", "double_pendulum_wall"} <= set(names)
     assert shipped.shipped_robots() == ["pendulum_1link", "uemura_2link"]
@@ -33,8 +38,15 @@ def test_config_and_robot_path_with_or_without_suffix() -> None:
     assert shipped.robot_path("uemura_2link.urdf") == urdf
 
 
+def test_a_grouped_config_by_its_folder_and_stem() -> None:
+    path = shipped.config_path("zoo/ur5")
+    assert path == PACKAGE / "configs" / "zoo" / "ur5.yaml" and path.is_file()
+    assert shipped.config_path("studies/h_noise.yaml").is_file()
+
+
 @pytest.mark.parametrize("name", ["nope", "paper_2link.yml", "../configs/paper_2link",
-                                  "configs/paper_2link", ""])
+                                  "configs/paper_2link", "", "zoo/nope", "zoo/../paper_2link",
+                                  "sweeps/paper_gains_scale"])
 def test_unknown_config_name_lists_the_available_ones(name: str) -> None:
     with pytest.raises(UnknownShippedFileError) as info:
         shipped.config_path(name)

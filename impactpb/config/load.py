@@ -15,9 +15,10 @@ __all__ = ["load_experiment", "resolve_config"]
 def resolve_config(path: str | Path) -> Path:
     """The config file ``path`` names: the file itself, else a shipped config of that name.
 
-    A shipped config (:mod:`impactpb.shipped`, e.g. ``paper_2link``) is used only when no
-    file ``path`` exists and ``path`` is a bare name (no folder part, no suffix or
-    ``.yaml``), so a file in the working directory always wins.
+    A shipped config (:mod:`impactpb.shipped`, e.g. ``paper_2link`` or ``zoo/ur5``) is used
+    only when no file ``path`` exists and ``path`` is a bare name (no folder part but one of
+    :data:`~impactpb.shipped.CONFIG_GROUPS`, no suffix or ``.yaml``), so a file in the
+    working directory always wins.
 
     Args:
         path: A config file, or the name of a shipped config.
@@ -33,10 +34,12 @@ def resolve_config(path: str | Path) -> Path:
     from impactpb import shipped
 
     p = Path(path)
-    if p.exists() or len(p.parts) != 1 or p.suffix not in ("", shipped.CONFIG_SUFFIX):
+    grouped = len(p.parts) == 2 and p.parts[0] in shipped.CONFIG_GROUPS
+    if p.exists() or not (len(p.parts) == 1 or grouped) or p.suffix not in (
+            "", shipped.CONFIG_SUFFIX):
         return p
     try:
-        return shipped.config_path(p.name)
+        return shipped.config_path(p.as_posix())
     except UnknownShippedFileError as err:
         listed = ", ".join(err.available) or "none"
         raise InputError(f"{p}: no such config file, nor a shipped config of that name "
