@@ -41,10 +41,10 @@ from impactpb.robot.model_checks import (
 from impactpb.threads import ModelPools
 
 DEFAULT_GRAVITY = (0.0, 0.0, -9.81)
+"""Gravity of a robot built without one: −z [m/s²]."""
 
 #: Builds a robot's visual geometry on request: ``() -> (GeometryModel or None, why None)``.
 VisualSource = Callable[[], "tuple[pin.GeometryModel | None, str | None]"]
-"""Gravity of a robot built without one: −z [m/s²]."""
 
 
 class RobotModel:
