@@ -57,11 +57,11 @@ def _v2_ratio(built: Any, view: Any) -> float | None:
     (``gains: auto``, whose config fields are empty).
     """
     from impactpb.analysis import lyapunov_v2
-    from impactpb.control import RepetitiveController
 
-    ctl = built.controller
-    if not isinstance(ctl, RepetitiveController) or built.reference is None:
+    if getattr(built.experiment.config.controller, "type", None) != "repetitive" \
+            or built.reference is None:
         return None
+    ctl = built.controller  # a RepetitiveController: Gain kp, kv, learning_gain; alpha
     impacts = view.impact_t[np.isfinite(view.impact_t)]
     if impacts.size == 0 or view.t.size < 2:
         return None
