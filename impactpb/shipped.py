@@ -70,9 +70,13 @@ def _lookup(kind: str, folder: str, suffix: str, name: str) -> Path:
     return _folder(folder) / f"{stem}{suffix}"
 
 
-def shipped_configs() -> list[str]:
-    """Names of the shipped experiment configs (``paper_2link``, then ``zoo/ur5``, ...)."""
-    return _names("configs", CONFIG_SUFFIX, CONFIG_GROUPS)
+def shipped_configs(groups: bool = False) -> list[str]:
+    """Names of the shipped experiment configs of ``configs/``, sorted (``paper_2link``).
+
+    Args:
+        groups: Also those of the folders :data:`CONFIG_GROUPS`, after them (``zoo/ur5``).
+    """
+    return _names("configs", CONFIG_SUFFIX, CONFIG_GROUPS if groups else ())
 
 
 def shipped_robots() -> list[str]:

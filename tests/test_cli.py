@@ -248,7 +248,7 @@ def test_configs_lists_the_shipped_configs(tmp_path: Path,
     assert code == 0, err
     rows = {line.split()[0]: line.split() for line in out.splitlines()[1:] if line.strip()
             and not line.startswith(("in ", "run "))}
-    assert set(rows) == set(shipped_configs())
+    assert set(rows) == set(shipped_configs(groups=True))
     assert rows["paper_2link"][1:] == ["uemura_2link", "plane", "repetitive"]
     assert rows["paper_2link_pd"][-1] == "pd"
     assert rows["ur5_hammer_table"][1] == "ur5"

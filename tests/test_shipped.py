@@ -17,11 +17,13 @@ REPO = Path(__file__).resolve().parent.parent
 def test_the_shipped_configs_are_the_package_folder() -> None:
     names = shipped.shipped_configs()
     top = sorted(p.stem for p in (PACKAGE / "configs").glob("*.yaml"))
+    assert names == top
     groups = [f"{g}/{p.stem}" for g in ("zoo", "studies")
               for p in sorted((PACKAGE / "configs" / g).glob("*.yaml"))]
-    assert names == top + groups
-    assert {"zoo/ur5", "zoo/panda", "studies/h_noise"} <= set(names)
-    assert not any(name.startswith("sweeps/") for name in names)  # sweep files, not configs
+    everything = shipped.shipped_configs(groups=True)
+    assert everything == top + groups
+    assert {"zoo/ur5", "zoo/panda", "studies/h_noise"} <= set(everything)
+    assert not any(name.startswith("sweeps/") for name in everything)  # sweep files
     assert {"paper_2link", "paper_2link_pd", "passive_2link", "ur5_hammer_table",
             "panda_strike_sphere", "double_pendulum_wall"} <= set(names)
     assert shipped.shipped_robots() == ["pendulum_1link", "uemura_2link"]
@@ -53,7 +55,7 @@ def test_unknown_config_name_lists_the_available_ones(name: str) -> None:
     err = info.value
     assert isinstance(err, InputError)  # the CLI exits 2
     assert err.kind == "config" and err.name == name
-    assert err.available == tuple(shipped.shipped_configs())
+    assert err.available == tuple(shipped.shipped_configs(groups=True))
     assert str(err).startswith(f"unknown shipped config {name!r} (available: ")
     assert "paper_2link, paper_2link_pd" in str(err)
 

@@ -36,7 +36,8 @@ def configs_command(args: argparse.Namespace) -> int:
     """Run ``impactpb configs``: a table of the shipped configs and where they are."""
     from impactpb import shipped
 
-    rows = [_config_row(name, shipped.config_path(name)) for name in shipped.shipped_configs()]
+    names = shipped.shipped_configs(groups=True)
+    rows = [_config_row(name, shipped.config_path(name)) for name in names]
     width = max((len(r[0]) for r in rows), default=4)
     arm_width = max((len(r[1]) for r in rows), default=5)
     print(f"{'name':<{width}}  {'robot':<{arm_width}}  {'surface':<12}  controller")
