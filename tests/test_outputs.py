@@ -245,6 +245,39 @@ def test_metrics_conditions_block(paper_metrics) -> None:  # type: ignore[no-unt
     assert cond["35"]["holds"] is False
 
 
+def test_a_decimated_log_leaves_v2_out_and_says_why() -> None:
+    """V (21) is read at the event rows, so unchanged; V2's quadrature needs every tick.
+
+    On the 20 s paper run V2 falls at all 19 cycle starts; from a log of one tick in 10
+    the same analysis would report it rising at some of them.
+    """
+    from impactpb import analysis, shipped
+    from impactpb.outputs.stability import _analysis_alpha, stability_gains
+
+    runs = {}
+    for every in (1, 10):
+        exp = load_experiment(shipped.config_path("paper_2link"),
+                              overrides=[f"sim.log_every={every}"])
+        built = exp.build()
+        traj = built.run()
+        runs[every] = (outputs.compute_metrics(traj, built.robot, 1.0, 0.3, built=built),
+                       built, traj)
+    full, coarse = runs[1][0], runs[10][0]
+    summary = coarse["cycle_summary"]
+    assert summary["v2_rises"] is None and summary["v2_compared"] is None
+    assert "sim.log_every = 10" in summary["v2_note"]
+    assert all(c["v2_post"] is None for c in coarse["cycles"])
+    assert "v2_note" not in full["cycle_summary"]
+    assert (full["cycle_summary"]["v2_rises"], full["cycle_summary"]["v2_compared"]) == (0, 19)
+    assert [c["v_post"] for c in coarse["cycles"]] == pytest.approx(
+        [c["v_post"] for c in full["cycles"]], rel=1e-12)
+    _, built, traj = runs[10]
+    g = stability_gains(built)
+    would = analysis.cycle_table(built.robot, traj, built.reference, g.kp, g.kv,
+                                 _analysis_alpha(g), g.beta)
+    assert would.v2_compared == 19 and would.v2_rises > 0
+
+
 def test_pd_metrics_estimate_c12_and_have_no_35(tmp_path: Path) -> None:
     from impactpb import shipped
 

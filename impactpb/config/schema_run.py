@@ -109,7 +109,8 @@ class SimConfig(StrictModel):
     )
     log_every: int = Field(
         default=1, ge=1,
-        description="Log every log_every-th control tick [-] (events are always logged).",
+        description="Log every log_every-th control tick [-] (events are always logged); "
+        "above 1, metrics.json leaves V2 (34) null, its integrals need every tick.",
     )
     chatter_limit: int = Field(
         default=32, ge=1,

@@ -9,7 +9,11 @@
 [N·m]. ``cycle_summary``: V(0), V2(0), the window, in how many cycle starts V and V2 rise
 (``v_rises`` of ``v_compared``, ``v2_rises`` of ``v2_compared``), the per-cycle ratios
 V(t_si⁺)/V(t_s(i−1)⁺), and ``c12``/``c13`` of (31), estimated only where (31) applies
-(the PD controller; null otherwise).
+(the PD controller; null otherwise). V2 needs the feedforward of every control tick (its
+integrals are a second-order quadrature over the logged ticks): a log that keeps every
+k-th tick (``sim.log_every`` = k > 1) would make its error k² times larger, larger than
+V2's decrease per cycle already at k = 2, so V2 is then left null and ``v2_note`` says
+why.
 
 ``conditions`` (the gains' margins are :func:`impactpb.config.gain_margins.gain_margins`'s,
 a margin is bound / value, > 1: holds):
@@ -89,18 +93,24 @@ def cycles_entry(built: BuiltExperiment, trajectory: Any,
     if gains is None or built.reference is None:
         return {"cycles": None, "cycle_summary": None}
     kind = built.experiment.config.controller.type
+    every = int(built.settings.log_every)
+    beta = gains.beta if every == 1 else None
     table = analysis.cycle_table(built.robot, trajectory, built.reference, gains.kp,
-                                 gains.kv, _analysis_alpha(gains), gains.beta, kind)
+                                 gains.kv, _analysis_alpha(gains), beta, kind)
     c = table.contraction
-    summary = {
+    summary: dict[str, Any] = {
         "v_initial": table.v_initial, "v2_initial": table.v2_initial,
         "window": table.window, "v_rises": table.v_rises, "v_compared": table.v_compared,
-        "v2_rises": table.v2_rises if gains.beta is not None else None,
-        "v2_compared": table.v2_compared if gains.beta is not None else None,
+        "v2_rises": table.v2_rises if beta is not None else None,
+        "v2_compared": table.v2_compared if beta is not None else None,
         "ratios": table.ratios, "c12": None if c is None else c.c12,
         "c13": None if c is None else c.c13,
         "c12_applies": kind == "pd",
     }
+    if gains.beta is not None and beta is None:
+        summary["v2_note"] = (
+            f"V2 (34) not evaluated: the log keeps one control tick in {every} "
+            f"(sim.log_every = {every}) and its integrals need every tick")
     return {"cycles": table.as_dicts(), "cycle_summary": summary}
 
 

@@ -14,7 +14,8 @@ rows a point has the same results whether it ran alone or in any batch.
 ``max_abs_dq_per_second``   max_j |Δq_j| over each second [k, k+1) [rad] (a list)
 ``min_signed_distance``     min f over the tick rows [m]
 ``v2_ratio``                V2(t_sK⁺) / V2(0) of eq. (34) with both integrals, K the last
-                            impact (< 1: V2 fell); repetitive controller only, else null
+                            impact (< 1: V2 fell); repetitive controller and every tick
+                            logged only, else null
 ``simulated_time``          [s]
 ========================== =================================================================
 
@@ -59,8 +60,8 @@ def _v2_ratio(built: Any, view: Any) -> float | None:
     from impactpb.analysis import lyapunov_v2
 
     if getattr(built.experiment.config.controller, "type", None) != "repetitive" \
-            or built.reference is None:
-        return None
+            or built.reference is None or built.settings.log_every > 1:
+        return None  # a decimated log cannot resolve V2 (impactpb.outputs.stability)
     ctl = built.controller  # a RepetitiveController: Gain kp, kv, learning_gain; alpha
     impacts = view.impact_t[np.isfinite(view.impact_t)]
     if impacts.size == 0 or view.t.size < 2:
