@@ -72,6 +72,17 @@ def test_overrides_are_validated_like_the_file() -> None:
         load_experiment(VALID, overrides=["controller.kv=[x, 2]"])
 
 
+def test_a_batch_varied_key_is_one_dotted_key() -> None:
+    """``batch.vary`` keys are config keys themselves: ``initial.dq`` is one of them."""
+    [(path, value)] = parse_overrides(["batch.vary.initial.dq.uniform=[0.01, 0.02]"])
+    assert path == ("batch", "vary", "initial.dq", "uniform") and value == [0.01, 0.02]
+    exp = load_experiment(VALID, overrides=[
+        "batch.size=3", "batch.vary.initial.dq.uniform=[0.01, 0.02]"])
+    assert exp.config.batch is not None and exp.config.batch.size == 3
+    assert exp.config.batch.vary["initial.dq"].uniform == [0.01, 0.02]
+    assert parse_overrides(["initial.dq.0=1"])[0][0] == ("initial", "dq", 0)  # elsewhere: a path
+
+
 def test_set_controller_type_drops_the_other_types_parameters() -> None:
     exp = load_experiment(VALID, overrides=["controller.type=pd"])
     assert exp.config.controller.model_dump() == {"type": "pd", "kv": [5.0, 2.0],

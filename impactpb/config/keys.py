@@ -32,6 +32,9 @@ _TOKEN_RE = re.compile(r"([^.\[\]]+)|\[(\d+)\]")
 def split_key(key: str) -> KeyPath:
     """``controller.kv`` → ('controller', 'kv'); ``initial.dq[0]`` / ``initial.dq.0`` too.
 
+    The keys of ``batch.vary`` are themselves dotted config keys (``initial.dq``), so
+    ``batch.vary.initial.dq.uniform`` is ('batch', 'vary', 'initial.dq', 'uniform').
+
     Args:
         key: A dotted key, as given to ``--set``.
 
@@ -60,6 +63,8 @@ def split_key(key: str) -> KeyPath:
         raise InputError(f"--set {key}: malformed key")
     if not isinstance(parts[0], str):
         raise InputError(f"--set {key}: the key must start with a section name")
+    if parts[:3] == ["batch", "vary", "initial"] and len(parts) > 3 and isinstance(parts[3], str):
+        parts[2:4] = [f"initial.{parts[3]}"]
     return tuple(parts)
 
 

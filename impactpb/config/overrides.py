@@ -1,12 +1,12 @@
 """``--set key=value`` overrides of a raw config, applied before validation.
 
 ``key`` is a dotted path (``controller.kv``, ``initial.dq[0]`` or ``initial.dq.0`` for a list
-element) and ``value`` is parsed as a YAML scalar or flow list (``[5, 2]``, ``null``,
-``1e-3``). They are applied to the raw mapping before validation, so an override is
-validated exactly like the file; paths set by an override are relative to the config file
-too. One convenience: ``--set controller.type=pd`` on a repetitive config drops the file's
-``alpha`` and ``beta`` (parameters the new type does not take) instead of reporting them as
-unknown keys.
+element, ``batch.vary.initial.dq.uniform`` for a varied key's distribution) and ``value``
+is parsed as a YAML scalar or flow list (``[5, 2]``, ``null``, ``1e-3``). They are applied
+to the raw mapping before validation, so an override is validated exactly like the file;
+paths set by an override are relative to the config file too. One convenience:
+``--set controller.type=pd`` on a repetitive config drops the file's ``alpha`` and ``beta``
+(parameters the new type does not take) instead of reporting them as unknown keys.
 """
 
 from __future__ import annotations
