@@ -59,6 +59,17 @@ def _lock_owner(lock: Path) -> int | None:
         return None
 
 
+def _live_owner(lock: Path) -> int | None:
+    """The pid holding ``lock`` if that process still runs, else None (a stale lock)."""
+    owner = _lock_owner(lock)
+    return owner if owner is not None and _pid_alive(owner) else None
+
+
+def _lock_file(directory: Path) -> Path:
+    """The lock ``DIR.lock`` of a run directory DIR."""
+    return directory.with_name(directory.name + ".lock")
+
+
 def remove_stale_lock(directory: str | Path) -> bool:
     """Delete ``DIR.lock`` if the process that holds it no longer runs; True if deleted.
 
@@ -66,12 +77,8 @@ def remove_stale_lock(directory: str | Path) -> bool:
     a complete DIR, which a resumed sweep does not write again, so no later writer would
     take the lock over.
     """
-    path = Path(directory)
-    lock = path.with_name(path.name + ".lock")
-    if not lock.exists():
-        return False
-    owner = _lock_owner(lock)
-    if owner is not None and _pid_alive(owner):
+    lock = _lock_file(Path(directory))
+    if not lock.exists() or _live_owner(lock) is not None:
         return False
     with contextlib.suppress(FileNotFoundError):
         lock.unlink()
@@ -128,7 +135,7 @@ class RunDirectory:
         self.path = Path(path)
         self.overwrite = overwrite
         pid = os.getpid()
-        self.lock = self.path.with_name(self.path.name + ".lock")
+        self.lock = _lock_file(self.path)
         self.staging = self.path.with_name(f".{self.path.name}.staging-{pid}")
         self._previous = self.path.with_name(f".{self.path.name}.previous-{pid}")
         self._locked = False
@@ -162,8 +169,8 @@ class RunDirectory:
             try:
                 fd = os.open(self.lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
             except FileExistsError:
-                owner = self._owner()
-                if owner is not None and _pid_alive(owner) and owner != os.getpid():
+                owner = _live_owner(self.lock)
+                if owner is not None and owner != os.getpid():
                     if self.overwrite:
                         return  # the caller asked to write anyway: the last commit wins
                     raise RunDirBusyError(
