@@ -42,7 +42,7 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
     from impactpb.config import BuiltExperiment
     from impactpb.config.controller_gains import ControllerGains
 
-__all__ = ["conditions_entry", "cycles_entry", "stability_gains"]
+__all__ = ["conditions_entry", "cycles_entry", "stability_gains", "v2_unresolved"]
 
 
 def _finite(x: Any) -> float | None:
@@ -85,6 +85,15 @@ def _analysis_alpha(g: ControllerGains) -> float:
     return 0.5 * lam
 
 
+def v2_unresolved(built: BuiltExperiment) -> str | None:
+    """Why V2 (34) cannot be evaluated from this run's log (module docstring), else None."""
+    every = int(built.settings.log_every)
+    if every == 1:
+        return None
+    return (f"V2 (34) not evaluated: the log keeps one control tick in {every} "
+            f"(sim.log_every = {every}) and its integrals need every tick")
+
+
 def cycles_entry(built: BuiltExperiment, trajectory: Any,
                  gains: ControllerGains | None) -> dict[str, Any]:
     """``cycles`` and ``cycle_summary`` of one robot's trajectory (module docstring)."""
@@ -93,8 +102,8 @@ def cycles_entry(built: BuiltExperiment, trajectory: Any,
     if gains is None or built.reference is None:
         return {"cycles": None, "cycle_summary": None}
     kind = built.experiment.config.controller.type
-    every = int(built.settings.log_every)
-    beta = gains.beta if every == 1 else None
+    unresolved = v2_unresolved(built)
+    beta = gains.beta if unresolved is None else None
     table = analysis.cycle_table(built.robot, trajectory, built.reference, gains.kp,
                                  gains.kv, _analysis_alpha(gains), beta, kind)
     c = table.contraction
@@ -107,10 +116,8 @@ def cycles_entry(built: BuiltExperiment, trajectory: Any,
         "c13": None if c is None else c.c13,
         "c12_applies": kind == "pd",
     }
-    if gains.beta is not None and beta is None:
-        summary["v2_note"] = (
-            f"V2 (34) not evaluated: the log keeps one control tick in {every} "
-            f"(sim.log_every = {every}) and its integrals need every tick")
+    if gains.beta is not None and unresolved is not None:
+        summary["v2_note"] = unresolved
     return {"cycles": table.as_dicts(), "cycle_summary": summary}
 
 

@@ -58,10 +58,11 @@ def _v2_ratio(built: Any, view: Any) -> float | None:
     (``gains: auto``, whose config fields are empty).
     """
     from impactpb.analysis import lyapunov_v2
+    from impactpb.outputs.stability import v2_unresolved
 
     if getattr(built.experiment.config.controller, "type", None) != "repetitive" \
-            or built.reference is None or built.settings.log_every > 1:
-        return None  # a decimated log cannot resolve V2 (impactpb.outputs.stability)
+            or built.reference is None or v2_unresolved(built) is not None:
+        return None
     ctl = built.controller  # a RepetitiveController: Gain kp, kv, learning_gain; alpha
     impacts = view.impact_t[np.isfinite(view.impact_t)]
     if impacts.size == 0 or view.t.size < 2:
