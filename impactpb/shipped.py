@@ -60,11 +60,12 @@ def _names(folder: str, suffix: str, groups: tuple[str, ...] = ()) -> list[str]:
                                    for stem in _stems(root / group, suffix)]
 
 
-def _lookup(kind: str, folder: str, suffix: str, name: str) -> Path:
+def _lookup(kind: str, folder: str, suffix: str, name: str,
+            groups: tuple[str, ...] = ()) -> Path:
     stem = str(name)
     if stem.endswith(suffix):
         stem = stem[: -len(suffix)]
-    available = _names(folder, suffix, CONFIG_GROUPS if kind == "config" else ())
+    available = _names(folder, suffix, groups)
     if stem not in available:  # also rejects any other folder part ("a/b", "..")
         raise UnknownShippedFileError(kind, str(name), available)
     return _folder(folder) / f"{stem}{suffix}"
@@ -96,7 +97,7 @@ def config_path(name: str) -> Path:
     Raises:
         UnknownShippedFileError: No shipped config has this name (the message lists them).
     """
-    return _lookup("config", "configs", CONFIG_SUFFIX, name)
+    return _lookup("config", "configs", CONFIG_SUFFIX, name, CONFIG_GROUPS)
 
 
 def robot_path(name: str) -> Path:
