@@ -341,6 +341,29 @@ def test_run_writes_the_outputs(tmp_path: Path) -> None:
             np.testing.assert_array_equal(a[key], b[key], err_msg=key)
 
 
+def test_run_figures_show_the_cycle_table_of_the_metrics(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import impactpb.analysis as analysis
+
+    calls: list[int] = []
+    table = analysis.cycle_table
+
+    def counted(*args: Any, **kwargs: Any) -> Any:
+        calls.append(1)
+        return table(*args, **kwargs)
+
+    monkeypatch.setattr(analysis, "cycle_table", counted)
+    out_dir = tmp_path / "r"
+    code, out, err = run_cli(["run", str(VALID), "--out", str(out_dir), "--quiet",
+                              "--set", "sim.duration=2.5"])
+    assert code == 0, err
+    cycles = json.loads((out_dir / "metrics.json").read_text())["cycles"]
+    assert len(cycles) >= 2 and cycles[0]["v2_post"] is not None
+    assert (out_dir / "figures" / "cycles.png").is_file()
+    assert len(calls) == 1  # the figures draw the metrics' table, not a second evaluation
+
+
 def test_run_batch_with_figures_and_html(tmp_path: Path) -> None:
     out_dir = tmp_path / "batch"
     code, out, err = run_cli([

@@ -21,6 +21,8 @@ from matplotlib.figure import Figure
 from impactpb.errors import InputError
 from impactpb.surfaces import Box, FromFunction, Plane, Sphere
 from impactpb.viz import plots
+from impactpb.viz.plots import figures
+from impactpb.viz.plots.time_series import MAX_PEAK_MARKS
 
 WALL = Plane(point=(-0.2, 0.0, 0.0), normal=(1.0, 0.0, 0.0))
 PERIOD = 1.0
@@ -256,27 +258,57 @@ def test_tracking_errors_mark_the_feedforward_peaks(run: SimpleNamespace) -> Non
     fig = plots.plot_tracking_errors(run.t, run.q, run.v, run.q_d, run.v_d, run.impact_t,
                                      feedforward_peaks=(times, values))
     ax_q, ax_v = fig.axes
-    for ax in (ax_q, ax_v):
-        marks = [line.get_xdata()[0] for line in ax.get_lines()
-                 if line.get_linestyle() == ":"]
-        np.testing.assert_allclose(marks, times)
-    labels = [line.get_label() for line in ax_q.get_lines()]
+    for ax in (ax_q, ax_v):  # one dotted collection per axis, a vertical segment per cycle
+        (peaks,) = [c for c in ax.collections if c.get_label().endswith("peaks")
+                    or "feedforward" in c.get_label()]
+        segments = peaks.get_segments()
+        np.testing.assert_allclose([s[0, 0] for s in segments], times)
+        np.testing.assert_allclose([s[1, 0] for s in segments], times)
+    labels = [c.get_label() for c in ax_q.collections]
     assert any("max 15.7 N·m" in label and f"t = {times[1]:.3f} s" in label for label in labels)
 
 
+def test_many_feedforward_peaks_mark_the_largest_only(run: SimpleNamespace) -> None:
+    count = MAX_PEAK_MARKS + 1
+    times = np.linspace(run.t[0], run.t[-1], count)
+    values = np.arange(count, dtype=float)
+    values[7] = 99.0
+    fig = plots.plot_tracking_errors(run.t, run.q, run.v, run.q_d, run.v_d, run.impact_t,
+                                     feedforward_peaks=(times, values))
+    (peaks,) = [c for c in fig.axes[0].collections if "feedforward" in c.get_label()]
+    np.testing.assert_allclose([s[0, 0] for s in peaks.get_segments()], [times[7]])
+    assert peaks.get_label().startswith("largest feedforward peak (99 N·m")
+
+
+@pytest.mark.parametrize("as_dicts", [False, True], ids=["CycleTable", "metrics-cycles"])
 def test_write_figures_from_a_cycle_table(paper_robot: Any, run: SimpleNamespace,
-                                          tmp_path: Path) -> None:
+                                          tmp_path: Path, as_dicts: bool) -> None:
     k = run.impact_t.size
-    rows = [SimpleNamespace(v_post=0.1 / (i + 1), v2_post=None if i == k - 1 else 1.0 - 0.1 * i,
-                            max_abs_dv=1.0, max_abs_dv_late=0.1, feedforward_peak=5.0 + i,
-                            feedforward_peak_time=float(run.impact_t[i]) - 0.5)
+    rows = [dict(v_post=0.1 / (i + 1), v2_post=None if i == k - 1 else 1.0 - 0.1 * i,
+                 max_abs_dv=1.0, max_abs_dv_late=0.1, feedforward_peak=5.0 + i,
+                 feedforward_peak_time=float(run.impact_t[i]) - 0.5)
             for i in range(k)]
+    table = rows if as_dicts else SimpleNamespace(rows=[SimpleNamespace(**r) for r in rows])
+    columns = figures._table_columns(table)
+    assert columns is not None
+    np.testing.assert_allclose(columns["v2_post"], [1.0 - 0.1 * i for i in range(k - 1)]
+                               + [np.nan])
+    np.testing.assert_allclose(columns["feedforward_peak"], 5.0 + np.arange(k))
     paths = plots.write_figures(run, paper_robot, WALL, tmp_path, td=1.0, ts=0.3,
-                                lyapunov=SimpleNamespace(rows=rows))
+                                lyapunov=table)
     assert [p.name for p in paths] == ["joint_tracking.png", "tracking_errors.png",
                                        "tip_path.png", "cycles.png"]
     for p in paths:
         _check_png(p)
+
+
+def test_a_long_tip_path_is_drawn_through_every_kth_row() -> None:
+    np.testing.assert_array_equal(figures._drawn_rows(figures.TIP_PATH_POINTS),
+                                  np.arange(figures.TIP_PATH_POINTS))
+    rows = figures._drawn_rows(3 * figures.TIP_PATH_POINTS + 5)
+    assert rows[0] == 0 and rows[-1] == 3 * figures.TIP_PATH_POINTS + 4
+    assert figures.TIP_PATH_POINTS // 2 <= rows.size <= figures.TIP_PATH_POINTS + 1
+    assert np.all(np.diff(rows) > 0) and np.max(np.diff(rows)) == 4
 
 
 def test_cycles_rejects_mismatched_lengths(run: SimpleNamespace) -> None:

@@ -101,7 +101,7 @@ def _run_into(
         if trajectory is not None:
             written.insert(1, outputs.TRAJECTORY_FILE)
             if not args.no_figures:
-                written += write_figures(built, trajectory, out_dir)
+                written += write_figures(built, trajectory, out_dir, metrics)
             if args.html:
                 written += write_html(built, trajectory, out_dir)
     finally:

@@ -20,30 +20,31 @@ if TYPE_CHECKING:  # pragma: no cover - typing only
 __all__ = ["write_figures", "write_html"]
 
 
-def _impact_lyapunov(built: BuiltExperiment, trajectory: Any) -> Any:
-    """The per-cycle table (V, V2, max |Δq̇|, feedforward peak) for the figures.
+def _cycle_rows(built: BuiltExperiment, trajectory: Any, metrics: dict[str, Any]) -> Any:
+    """The figures' per-cycle rows (V, V2, max |Δq̇|, feedforward peak), or None.
 
-    Repetitive controller, single run (:func:`impactpb.analysis.cycle_table`).
+    The ``cycles`` of ``metrics.json`` (the figures show the table the metrics hold, not a
+    second evaluation of it), for a repetitive controller's single run.
     """
     cfg = built.experiment.config.controller
     if built.reference is None or cfg.type != "repetitive" or np.ndim(trajectory.q) != 2:
         return None
-    from impactpb.analysis import cycle_table
-
-    ctrl: Any = built.controller  # its gains: the config's or derived from the arm
-    return cycle_table(built.robot, trajectory, built.reference, ctrl.kp.matrix,
-                       ctrl.kv.matrix, ctrl.alpha, ctrl.learning_gain.matrix)
+    return metrics.get("cycles") or None
 
 
-def write_figures(built: BuiltExperiment, trajectory: Any, out_dir: Path) -> list[str]:
-    """Write ``out_dir/figures/*.png``; ``["figures/ (N png)"]``, or ``[]`` with a warning."""
+def write_figures(built: BuiltExperiment, trajectory: Any, out_dir: Path,
+                  metrics: dict[str, Any]) -> list[str]:
+    """Write ``out_dir/figures/*.png``; ``["figures/ (N png)"]``, or ``[]`` with a warning.
+
+    ``metrics``: what :func:`impactpb.outputs.write_run` wrote (its ``cycles`` table).
+    """
     from impactpb.outputs import FIGURES_DIR
     from impactpb.viz import write_figures as plot_figures
 
     try:
         paths = plot_figures(
             trajectory, built.robot, built.surface, out_dir,
-            reference=built.reference, lyapunov=_impact_lyapunov(built, trajectory),
+            reference=built.reference, lyapunov=_cycle_rows(built, trajectory, metrics),
         )
     except (ImportError, OSError, ValueError, RuntimeError, ImpactPBError) as err:
         print(f"warning: figures not written: {type(err).__name__}: {err}", file=sys.stderr)

@@ -19,8 +19,9 @@
 For a batch the single-robot figures are those of robot 0.
 
 ``lyapunov`` may be V(t_si⁺) per impact, an :class:`impactpb.analysis.ImpactLyapunov`
-(``v_post``) or an :class:`impactpb.analysis.CycleTable` (``rows`` with ``v_post``,
-``v2_post``, ``max_abs_dv``, ``max_abs_dv_late``, ``feedforward_peak`` and its time).
+(``v_post``), an :class:`impactpb.analysis.CycleTable` (``rows`` with ``v_post``,
+``v2_post``, ``max_abs_dv``, ``max_abs_dv_late``, ``feedforward_peak`` and its time) or
+the same rows as dicts (``cycles`` of ``metrics.json``).
 """
 
 from __future__ import annotations
@@ -42,7 +43,11 @@ from impactpb.viz.plots.tip_path import plot_tip_path
 
 FloatArray = npt.NDArray[np.float64]
 
-__all__ = ["write_figures"]
+__all__ = ["TIP_PATH_POINTS", "write_figures"]
+
+#: Most rows of a log the tip path figure draws (per path): its tip positions are
+#: evaluated one state at a time (about 2 µs each), and a figure cannot show more.
+TIP_PATH_POINTS = 50_000
 
 _LOGGED = ("v", "q_d", "v_d", "impact_t", "impact_q", "cycle_times")
 """Trajectory arrays the figures use besides ``t`` and ``q``."""
@@ -92,8 +97,9 @@ def write_figures(
         out_dir: The run folder; figures go to its ``figures/`` subfolder (created).
         td: Desired period T_d [s]; default ``reference.period`` when a reference is given.
         ts: Overrun T_s [s]; default ``reference.overrun``.
-        lyapunov: V(t_si⁺) per impact (K,) [J], an object with ``v_post``, or a cycle
-            table (an object with ``rows``, module docstring), or None.
+        lyapunov: V(t_si⁺) per impact (K,) [J], an object with ``v_post``, a cycle
+            table (an object with ``rows``, or its rows as dicts; module docstring), or
+            None.
         reference: The reference (``period``, ``overrun``), or None.
 
     Returns:
@@ -162,11 +168,25 @@ def _robot_slice(arr: FloatArray | None, b: int, batched: bool) -> FloatArray | 
     return arr[b] if batched and arr.ndim >= 2 else arr
 
 
+def _drawn_rows(count: int) -> npt.NDArray[np.intp]:
+    """The rows of a logged path (of ``count`` rows) that the tip path figure draws.
+
+    All up to :data:`TIP_PATH_POINTS`, else every k-th and the last (at least half as many).
+    """
+    step = max(1, -(-count // TIP_PATH_POINTS))
+    return np.unique(np.append(np.arange(0, count, step), count - 1)) if count else np.arange(0)
+
+
 def _tip_path_figure(run: _RunArrays, robot: Any, surface: Any) -> Figure:
-    """The tip path figure of robot 0: actual and desired tip paths, impact tip positions."""
+    """The tip path figure of robot 0: actual and desired tip paths, impact tip positions.
+
+    A long log is drawn through every k-th row (:func:`_drawn_rows`); the impact points are
+    exact.
+    """
     first = run.first
-    tip = np.asarray(robot.tip_position(run.q0), dtype=float)
-    tip_d = None if first["q_d"] is None else np.asarray(robot.tip_position(first["q_d"]),
+    rows = _drawn_rows(run.q0.shape[0])
+    tip = np.asarray(robot.tip_position(run.q0[rows]), dtype=float)
+    tip_d = None if first["q_d"] is None else np.asarray(robot.tip_position(first["q_d"][rows]),
                                                          dtype=float)
     impact_q = first["impact_q"]
     impact_pts = None
@@ -183,12 +203,20 @@ _COLUMNS = ("v_post", "v2_post", "max_abs_dv", "max_abs_dv_late", "feedforward_p
 
 
 def _table_columns(lyapunov: Any) -> dict[str, FloatArray] | None:
-    """The per-cycle columns of a cycle table (an object with ``rows``), else None."""
-    rows = getattr(lyapunov, "rows", None)
-    if rows is None:
-        return None
-    return {name: np.array([np.nan if getattr(r, name) is None else getattr(r, name)
-                            for r in rows], dtype=float) for name in _COLUMNS}
+    """The per-cycle columns of a cycle table, else None.
+
+    A table is an object with ``rows`` (a :class:`~impactpb.analysis.CycleTable`) or the
+    list of its rows as dicts (``cycles`` of ``metrics.json``).
+    """
+    if isinstance(lyapunov, list) and lyapunov and all(isinstance(r, dict) for r in lyapunov):
+        values = [[r.get(name) for r in lyapunov] for name in _COLUMNS]
+    else:
+        rows = getattr(lyapunov, "rows", None)
+        if rows is None:
+            return None
+        values = [[getattr(r, name) for r in rows] for name in _COLUMNS]
+    return {name: np.array([np.nan if x is None else x for x in column], dtype=float)
+            for name, column in zip(_COLUMNS, values, strict=True)}
 
 
 def _cycles_figure(run: _RunArrays, td: float | None, ts: float | None,

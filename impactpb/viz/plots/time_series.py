@@ -24,7 +24,11 @@ from impactpb.viz.plots.style import (
     new_figure,
 )
 
-__all__ = ["plot_joint_tracking", "plot_tracking_errors"]
+__all__ = ["MAX_PEAK_MARKS", "plot_joint_tracking", "plot_tracking_errors"]
+
+#: Most cycles whose feedforward peaks the tracking-error figure marks; beyond, only the
+#: largest peak is marked (thousands of lines would hide the errors).
+MAX_PEAK_MARKS = 50
 
 
 def plot_joint_tracking(
@@ -94,7 +98,8 @@ def plot_tracking_errors(
         joint_names: Names of the joints (legend).
         title: Figure title.
         feedforward_peaks: ``(times [s], values [N·m])`` of the feedforward's peak in each
-            cycle, marked on both axes (the largest named in the legend), or None.
+            cycle, marked on both axes (the largest named in the legend; only the largest
+            beyond :data:`MAX_PEAK_MARKS` cycles), or None.
 
     Returns:
         Two axes: Δq [rad] and Δq̇ [rad/s].
@@ -130,7 +135,10 @@ def plot_tracking_errors(
 
 def _mark_feedforward_peaks(ax_q: Axes, ax_v: Axes,
                             peaks: tuple[npt.ArrayLike, npt.ArrayLike]) -> None:
-    """Dotted lines at each cycle's feedforward peak; the largest value in the legend."""
+    """Dotted lines at each cycle's feedforward peak; the largest value in the legend.
+
+    Beyond :data:`MAX_PEAK_MARKS` cycles, the line of the largest peak only.
+    """
     times = np.asarray(peaks[0], dtype=float).reshape(-1)
     values = np.asarray(peaks[1], dtype=float).reshape(-1)
     ok = np.isfinite(times) & np.isfinite(values)
@@ -138,8 +146,10 @@ def _mark_feedforward_peaks(ax_q: Axes, ax_v: Axes,
         return
     times, values = times[ok], values[ok]
     k = int(np.argmax(values))
-    for ax in (ax_q, ax_v):
-        for i, t in enumerate(times):
-            ax.axvline(t, color="#9467bd", linewidth=0.8, linestyle=":",
-                       label=(f"feedforward peak per cycle (max {values[k]:.3g} N·m "
-                              f"at t = {times[k]:.3f} s)" if i == 0 and ax is ax_q else None))
+    where = f"{values[k]:.3g} N·m at t = {times[k]:.3f} s"
+    label = f"feedforward peak per cycle (max {where})"
+    if times.size > MAX_PEAK_MARKS:  # more lines than the axis can tell apart: the largest
+        times, label = times[k:k + 1], f"largest feedforward peak ({where})"
+    for ax in (ax_q, ax_v):  # one collection per axis
+        ax.vlines(times, 0, 1, transform=ax.get_xaxis_transform(), colors="#9467bd",
+                  linewidth=0.8, linestyles=":", label=label if ax is ax_q else "_peaks")
