@@ -3,7 +3,9 @@
 Reading the YAML, building the arm, deriving the gains, designing the reference and the
 simulation, for every shipped config (``configs/*.yaml`` and ``configs/zoo/*.yaml``) over a
 short run; the best of ``--repeats`` calls after one untimed call per config (imports and
-first-use costs), with the simulation's own wall time beside it.
+first-use costs), with the simulation's own wall time beside it, and the best simulation
+wall time of the same built experiment with ``SimSettings.native_ticks = False`` (every
+tick in the Python loop; about the first where the run cannot take the compiled ticks).
 
 Usage::
 
@@ -14,6 +16,7 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 import warnings
 from pathlib import Path
@@ -21,6 +24,14 @@ from pathlib import Path
 import impactpb as ipb
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
+
+
+def python_ticks_time(path: Path, duration: float, repeats: int) -> float:
+    """Best simulation wall time [s] of the config with every tick in the Python loop."""
+    built = ipb.load_experiment(path, [f"sim.duration={duration}"]).build()
+    python = dataclasses.replace(built, settings=dataclasses.replace(built.settings,
+                                                                     native_ticks=False))
+    return min(float(python.run().meta["wall_time"]) for _ in range(repeats))
 
 
 def call_time(path: Path, duration: float, repeats: int) -> tuple[float, float]:
@@ -41,15 +52,17 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3, help="timed calls per config")
     args = parser.parse_args()
     paths = sorted(CONFIGS.glob("*.yaml")) + sorted((CONFIGS / "zoo").glob("*.yaml"))
-    print(f"| config | whole call [s] | of which simulate [s] |  ({args.duration:g} s runs, "
-          f"best of {args.repeats})")
-    print("|---|---|---|")
+    print(f"| config | whole call [s] | of which simulate [s] | simulate, Python ticks [s] | "
+          f" ({args.duration:g} s runs, best of {args.repeats})")
+    print("|---|---|---|---|")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # URDF limit warnings of the zoo arms
         for path in paths:
             call_time(path, args.duration, 1)  # untimed: imports, first use
             best, sim = call_time(path, args.duration, args.repeats)
-            print(f"| {path.relative_to(CONFIGS).with_suffix('')} | {best:.3f} | {sim:.3f} |")
+            python = python_ticks_time(path, args.duration, args.repeats)
+            print(f"| {path.relative_to(CONFIGS).with_suffix('')} | {best:.3f} | {sim:.3f} | "
+                  f"{python:.3f} |", flush=True)
 
 
 if __name__ == "__main__":

@@ -1,6 +1,6 @@
 """Native ticks (``SimSettings.native_ticks``): the compiled tick loop of the shipped PD and
-repetitive controllers with the cubic reference on a plane reproduces the Python loop, for a
-single run and for a batch."""
+repetitive controllers with the cubic reference on a plane or a sphere reproduces the Python
+loop, for a single run and for a batch."""
 
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ from impactpb.errors import ConfigError, SimulationError
 from impactpb.sim import InitialState, Plant, SimSettings, Trajectory, simulate
 from impactpb.sim.kernel import RobotKernel
 from impactpb.sim.native_ticks import NATIVE_TICKS_MAX, native_ticks_end
-from impactpb.surfaces import Plane, Sphere
+from impactpb.surfaces import Box, Plane, Sphere
 
 TOL = 1e-12
 FIELDS = ("t", "kind", "q", "v", "tau", "q_d", "v_d", "sdf", "phase", "force", "in_contact",
@@ -200,11 +200,45 @@ def test_a_native_call_is_bounded_in_robot_ticks(kernel_calls: list[tuple[int, i
     assert max(lengths) == NATIVE_TICKS_MAX // 64 and sum(lengths) == 999
 
 
+# a sphere of radius 10 m touching the paper's wall f = x + 0.2 at the impact point
+BALL = Sphere((-10.2, -0.3, 0.0), 10.0)
+
+
+@pytest.mark.parametrize("name", ["paper_2link_pd", "paper_2link"])
+def test_native_ticks_on_a_sphere_reproduce_the_python_loop(
+    name: str, kernel_calls: list[tuple[int, int]]
+) -> None:
+    b = _built(name)
+    plant = Plant(b.plant.robot, BALL, b.plant.restitution)
+    fast, controller, seen_fast = _run(b, True, plant=plant)
+    memory = np.array(getattr(controller, "memory", np.zeros(1)))
+    assert kernel_calls and sum(e - k for k, e in kernel_calls) > 4000
+    kernel_calls.clear()
+    slow, controller, seen_slow = _run(b, False, plant=plant)
+    assert not kernel_calls
+    assert int(fast.impact_count) == int(slow.impact_count) >= 3
+    _assert_same_run(fast, slow, (seen_fast, seen_slow), memory, controller)
+
+
+def test_native_ticks_on_the_shipped_sphere_in_a_batch(
+    kernel_calls: list[tuple[int, int]],
+) -> None:
+    """The Panda striking its sphere (n = 7, 5 kHz), four robots on two threads."""
+    b = _built("panda_strike_sphere", 1.2)
+    spread = _spread(b, 4, seed=2)
+    fast, controller, seen_fast = _run(b, True, initial=spread, threads=2)
+    memory = np.array(controller.memory)
+    assert sum(e - k for k, e in kernel_calls) > 4000
+    slow, controller, seen_slow = _run(b, False, initial=spread, threads=2)
+    assert int(np.sum(fast.impact_count)) == int(np.sum(slow.impact_count)) >= 4
+    _assert_same_run(fast, slow, (seen_fast, seen_slow), memory, controller)
+
+
 def test_ineligible_runs_use_the_python_loop(kernel_calls: list[tuple[int, int]]) -> None:
     b = _built("paper_2link_pd", 3.0)
-    # a sphere of radius 10 m touching the paper's wall at the impact point
-    ball = Sphere((-10.2, -0.3, 0.0), 10.0)
-    plant = Plant(b.plant.robot, ball, b.plant.restitution)
+    # a box whose face x = -0.2 is the paper's wall around the impact point
+    block = Box((-1.2, -0.3, 0.0), (1.0, 5.0, 5.0))
+    plant = Plant(b.plant.robot, block, b.plant.restitution)
     traj, _, _ = _run(b, True, plant=plant)
     assert int(traj.impact_count) >= 2 and not kernel_calls
     kv = np.array([[5.0, 0.1], [0.1, 2.0]])

@@ -23,6 +23,7 @@
 // pinocchio::Data, so a row's arithmetic does not depend on the thread count.
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
+#include <nanobind/stl/string.h>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
@@ -173,14 +174,16 @@ Vec to_vec(const char* name, const In& a, size_t size) {
 
 // The constants of a run of native ticks (Kernel.run_ticks): the digital clock and event
 // thresholds of SimSettings, the PD gains of eq. (20) (diagonal), the cubic reference of
-// Section V (CubicImpactReference, held beyond its duration), the plane f = nᵀ(x − p) and,
+// Section V (CubicImpactReference, held beyond its duration), the surface (a plane
+// f = nᵀ(x − p): surface "plane", a = n, b = p; a sphere f = |x − c| − r: "sphere", a = c,
+// b = [r]) and,
 // for the repetitive controller (32)-(33), the live numpy buffers of its CycleMemory (all
 // B robots), which the ticks read and write exactly as RepetitiveController.torque does.
 class TickPlan {
  public:
   TickPlan(int n, double dt, double duration, long ticks, long log_every, double dip_margin,
            double dip_safety, double max_speed, double phase_min, In kv, In kp,
-           In coefficients, double ref_duration, In normal, In point)
+           In coefficients, double ref_duration, const std::string& surface, In a, In b)
       : n(n), dt(dt), duration(duration), ticks(ticks), log_every(log_every),
         dip_margin(dip_margin), dip_safety(dip_safety), max_speed(max_speed),
         phase_min(phase_min),
@@ -193,8 +196,16 @@ class TickPlan {
     for (int r = 0; r < 4; ++r) c[r] = CRow(coefficients.data() + r * n, n);
     dc2 = 2.0 * c[2];
     dc3 = 3.0 * c[3];
-    const Vec nv = to_vec("normal", normal, 3), pv = to_vec("point", point, 3);
-    for (int i = 0; i < 3; ++i) nrm[i] = nv[i], pt[i] = pv[i];
+    sphere = surface == "sphere";
+    if (!sphere && surface != "plane")
+      throw nb::value_error(("surface: expected 'plane' or 'sphere', got '" + surface + "'")
+                                .c_str());
+    const Vec av = to_vec("a", a, 3), bv = to_vec("b", b, sphere ? 1 : 3);
+    for (int i = 0; i < 3; ++i) {
+      (sphere ? center : nrm)[i] = av[i];
+      if (!sphere) pt[i] = bv[i];
+    }
+    radius = sphere ? bv[0] : 0.0;
     q_hold = Vec(n);
     Vec v_unused(n);
     cubic(ref_duration, q_hold.data(), v_unused.data());
@@ -288,10 +299,18 @@ class TickPlan {
     recorded.data()[cell] = true;
   }
 
-  // (f, ḟ) of the tip [x, ẋ] on the plane: TipGap.from_tips with Plane.distance_and_normal.
+  // (f, ḟ) of the tip [x, ẋ]: TipGap.from_tips with Plane / Sphere.distance_and_normal
+  // (the sphere's normal (x − c)/|x − c|, or e_z at the centre).
   void gap(const double* tip, double& f, double& fd) const {
-    f = (tip[0] - pt[0]) * nrm[0] + (tip[1] - pt[1]) * nrm[1] + (tip[2] - pt[2]) * nrm[2];
-    fd = nrm[0] * tip[3] + nrm[1] * tip[4] + nrm[2] * tip[5];
+    if (!sphere) {
+      f = (tip[0] - pt[0]) * nrm[0] + (tip[1] - pt[1]) * nrm[1] + (tip[2] - pt[2]) * nrm[2];
+      fd = nrm[0] * tip[3] + nrm[1] * tip[4] + nrm[2] * tip[5];
+      return;
+    }
+    const double r[3] = {tip[0] - center[0], tip[1] - center[1], tip[2] - center[2]};
+    const double d = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+    f = d - radius;
+    fd = d > 0.0 ? r[0] / d * tip[3] + r[1] / d * tip[4] + r[2] / d * tip[5] : tip[5];
   }
 
   int n;
@@ -302,7 +321,9 @@ class TickPlan {
   std::array<Vec, 4> c;     // cubic coefficients, row r multiplies s^r
   Vec dc2, dc3, q_hold;     // 2 c2, 3 c3; q_r(Td + Ts)
   double ref_duration;
-  double nrm[3] = {}, pt[3] = {};
+  bool sphere = false;
+  double nrm[3] = {}, pt[3] = {};         // the plane's n, p
+  double center[3] = {}, radius = 0.0;    // the sphere's c, r
   bool learn = false;
   double alpha = 0.0, mem_dt = 1.0, horizon = 0.0;
   Vec nbeta;  // −β (diagonal)
@@ -739,12 +760,12 @@ NB_MODULE(_kernel, m) {
   m.doc() = "Free-flight step of eq. (3) (ETDRK4 with damping, else RK4), tip kinematics.";
   nb::class_<TickPlan>(m, "TickPlan", "Constants of a run of native ticks (run_ticks).")
       .def(nb::init<int, double, double, long, long, double, double, double, double, In, In, In,
-                    double, In, In>(),
+                    double, const std::string&, In, In>(),
            nb::arg("n"), nb::arg("dt"), nb::arg("duration"), nb::arg("ticks"),
            nb::arg("log_every"), nb::arg("dip_margin"), nb::arg("dip_safety"),
            nb::arg("max_speed"),
            nb::arg("phase_min"), nb::arg("kv"), nb::arg("kp"), nb::arg("coefficients"),
-           nb::arg("ref_duration"), nb::arg("normal"), nb::arg("point"))
+           nb::arg("ref_duration"), nb::arg("surface"), nb::arg("a"), nb::arg("b"))
       .def("set_memory", &TickPlan::set_memory, nb::arg("alpha"), nb::arg("beta"),
            nb::arg("dt"), nb::arg("horizon"), nb::arg("memory").noconvert(),
            nb::arg("record").noconvert(), nb::arg("record_phase").noconvert(),

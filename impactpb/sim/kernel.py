@@ -16,8 +16,8 @@ damping. Without damping the step is plain classical RK4 of
 OpenMP threads (the results do not depend on the thread count).
 
 :meth:`RobotKernel.run_ticks` runs whole control ticks of every robot in C++ (the shipped
-PD and repetitive controllers, the cubic reference, a plane): the simulation loop's native
-ticks (see :mod:`impactpb.sim.loop`).
+PD and repetitive controllers, the cubic reference, a plane or a sphere): the simulation
+loop's native ticks (see :mod:`impactpb.sim.loop`).
 
 Every array is a C-contiguous float64 numpy array; the extension checks the shapes
 (``ValueError`` naming the argument) and never copies: outputs are written in place.
@@ -52,7 +52,8 @@ BACKEND = "impactpb.sim._kernel (RK4; ETDRK4 with joint damping)"
 
 # TickPlan (the extension's): constants of a run of native ticks (RobotKernel.run_ticks),
 # TickPlan(n, dt, duration, ticks, log_every, dip_margin, dip_safety, max_speed, phase_min,
-# kv, kp, coefficients, ref_duration, normal, point), plus set_memory(alpha, beta, dt, horizon,
+# kv, kp, coefficients, ref_duration, surface, a, b) (surface "plane": a = normal, b = point;
+# "sphere": a = centre, b = [radius]), plus set_memory(alpha, beta, dt, horizon,
 # *CycleMemory.buffers) for the repetitive controller. TickLog: the recorder's row
 # buffers, TickLog(n, *Recorder.tick_buffers()).
 

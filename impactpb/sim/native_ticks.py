@@ -4,7 +4,8 @@ Eligible runs (``SimSettings.native_ticks``, on by default), single or batch: on
 tick, exactly the shipped :class:`~impactpb.control.PassivityPD` or
 :class:`~impactpb.control.RepetitiveController` with diagonal gains (a scalar or per-joint
 β, no ``torque_limit``), a :class:`~impactpb.reference.CubicImpactReference`, a
-:class:`~impactpb.surfaces.Plane` and an unperturbed plant: what
+:class:`~impactpb.surfaces.Plane` or :class:`~impactpb.surfaces.Sphere` and an unperturbed
+plant: what
 :meth:`~impactpb.sim.kernel.RobotKernel.run_ticks` reproduces with the same float operations.
 While no robot has failed or is in sustained contact, the simulation loop hands the ticks up
 to the next progress report to one ``run_ticks`` call, which runs them for every robot and
@@ -24,7 +25,7 @@ from impactpb.reference import PHASE_TOL, CubicImpactReference, Reference
 from impactpb.sim.hermite import DIP_SAFETY
 from impactpb.sim.kernel import TickPlan
 from impactpb.sim.settings import SimSettings
-from impactpb.surfaces import Plane, Surface
+from impactpb.surfaces import Plane, Sphere, Surface
 
 __all__ = ["NATIVE_TICKS_MAX", "native_plan", "native_ticks_end"]
 
@@ -49,7 +50,8 @@ def native_plan(
     st, ctrl, ref = settings, controller, reference
     if perturbed or not (st.native_ticks and st.substeps == 1):
         return None
-    if type(ref) is not CubicImpactReference or type(surface) is not Plane:
+    surface_args = _surface_args(surface)
+    if type(ref) is not CubicImpactReference or surface_args is None:
         return None
     if type(ctrl) is not PassivityPD and type(ctrl) is not RepetitiveController:
         return None
@@ -65,13 +67,27 @@ def native_plan(
         st.max_speed, -PHASE_TOL, np.ascontiguousarray(kv, dtype=np.float64),
         np.ascontiguousarray(kp, dtype=np.float64),
         np.ascontiguousarray(ref.coefficients, dtype=np.float64), ref.duration,
-        np.ascontiguousarray(surface.normal_vector), np.ascontiguousarray(surface.point),
+        *surface_args,
     )
     if isinstance(ctrl, RepetitiveController):
         mem = ctrl.cycle_memory
         beta = np.ascontiguousarray(ctrl.learning_gain.diagonal, dtype=np.float64)
         plan.set_memory(ctrl.alpha, beta, mem.dt, mem.horizon, *mem.buffers)
     return plan
+
+
+def _surface_args(surface: Surface) -> tuple[str, np.ndarray, np.ndarray] | None:
+    """The ``(surface, a, b)`` of a :data:`TickPlan`, or None for a surface it cannot take.
+
+    A plane's normal and point, or a sphere's centre and ``[radius]`` (exactly these types:
+    a subclass may redefine the distance).
+    """
+    if type(surface) is Sphere:
+        return "sphere", np.ascontiguousarray(surface.center), np.array([surface.radius])
+    if type(surface) is Plane:
+        return ("plane", np.ascontiguousarray(surface.normal_vector),
+                np.ascontiguousarray(surface.point))
+    return None
 
 
 def native_ticks_end(
