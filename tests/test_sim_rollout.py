@@ -132,6 +132,26 @@ def test_native_ticks_reproduce_the_python_loop_with_every_learning_rule(
     np.testing.assert_array_equal(offset, controller.cycle_memory.phase_offset)
 
 
+@pytest.mark.parametrize("name", ["paper_2link_pd", "paper_2link"])
+def test_native_ticks_saturate_the_torque_as_the_python_loop(
+    name: str, kernel_calls: list[tuple[int, int]]
+) -> None:
+    """controller.torque_limit: the kernel clips τ as Controller.torque does."""
+    limit = np.array([3.0, 2.5])
+    b = ipb.load_experiment(name, overrides=["sim.duration=5",
+                                             "controller.torque_limit=[3.0, 2.5]"]).build()
+    fast, controller, seen_fast = _run(b, True)
+    memory = np.array(getattr(controller, "memory", np.zeros(1)))
+    assert sum(e - k for k, e in kernel_calls) > 4000
+    kernel_calls.clear()
+    slow, controller, seen_slow = _run(b, False)
+    assert not kernel_calls
+    tau = np.abs(np.asarray(fast.tau))
+    assert np.all(tau <= limit) and np.all(np.isclose(tau, limit).sum(axis=0) > 50)
+    assert int(fast.impact_count) == int(slow.impact_count) >= 3
+    _assert_same_run(fast, slow, (seen_fast, seen_slow), memory, controller)
+
+
 def test_native_ticks_with_log_every_and_a_batch_of_one() -> None:
     b = _built("paper_2link", 3.0)
     _assert_agree(_run(b, True, log_every=3)[0], _run(b, False, log_every=3)[0])

@@ -270,10 +270,26 @@ class TickPlan {
     return idx;
   }
 
-  // τ of robot b by PassivityPD._torque (diagonal gains), or by RepetitiveController._torque
-  // with its record writes: the same float operations in the same order.
+  // The controller's torque_limit τ_max (n,) > 0: Controller.torque then saturates τ.
+  void set_torque_limit(In limit) {
+    tau_max = to_vec("torque_limit", limit, n);
+    if (!(tau_max.array() > 0.0).all() || !tau_max.allFinite())
+      throw nb::value_error("torque_limit: values must be finite and > 0");
+    limited = true;
+  }
+
+  // τ of robot b as Controller.torque: the law, then np.clip(τ, −τ_max, τ_max) if limited.
   void torque(size_t b, double s, const double* q, const double* v, const double* qd,
               const double* vd, double* tau) const {
+    law(b, s, q, v, qd, vd, tau);
+    if (!limited) return;
+    for (int i = 0; i < n; ++i) tau[i] = std::min(std::max(tau[i], -tau_max[i]), tau_max[i]);
+  }
+
+  // The law of robot b: PassivityPD._torque (diagonal gains), or RepetitiveController._torque
+  // with its record writes: the same float operations in the same order.
+  void law(size_t b, double s, const double* q, const double* v, const double* qd,
+           const double* vd, double* tau) const {
     for (int i = 0; i < n; ++i) {
       tau[i] = (v[i] - vd[i]) * nkv[i];
       const double dq = (q[i] - qd[i]) * nkp[i];
@@ -324,7 +340,8 @@ class TickPlan {
   bool sphere = false;
   double nrm[3] = {}, pt[3] = {};         // the plane's n, p
   double center[3] = {}, radius = 0.0;    // the sphere's c, r
-  bool learn = false;
+  bool learn = false, limited = false;
+  Vec tau_max;  // torque_limit τ_max (n,) when limited
   double alpha = 0.0, mem_dt = 1.0, horizon = 0.0;
   Vec nbeta;  // −β (diagonal)
   long size = 0, robots = 0;  // K grid points, B robots of the memory
@@ -771,7 +788,9 @@ NB_MODULE(_kernel, m) {
            nb::arg("record").noconvert(), nb::arg("record_phase").noconvert(),
            nb::arg("recorded").noconvert(), nb::arg("anchor").noconvert(),
            nb::arg("last").noconvert(),
-           "The repetitive controller's CycleMemory buffers, (B, ...) (read and written).");
+           "The repetitive controller's CycleMemory buffers, (B, ...) (read and written).")
+      .def("set_torque_limit", &TickPlan::set_torque_limit, nb::arg("limit"),
+           "The controller's torque_limit (n,) [N·m]: the torque saturates there.");
   nb::class_<TickLog>(m, "TickLog", "The Recorder's row arrays, (N, B, ...) (written).")
       .def(nb::init<int, Out, Out, Out, Out, Out, Out, Out, Out, Out, OutBool, OutKind>(),
            nb::arg("n"), nb::arg("t").noconvert(), nb::arg("q").noconvert(),

@@ -53,9 +53,10 @@ BACKEND = "impactpb.sim._kernel (RK4; ETDRK4 with joint damping)"
 # TickPlan (the extension's): constants of a run of native ticks (RobotKernel.run_ticks),
 # TickPlan(n, dt, duration, ticks, log_every, dip_margin, dip_safety, max_speed, phase_min,
 # kv, kp, coefficients, ref_duration, surface, a, b) (surface "plane": a = normal, b = point;
-# "sphere": a = centre, b = [radius]), plus set_memory(alpha, beta, dt, horizon,
-# *CycleMemory.buffers) for the repetitive controller. TickLog: the recorder's row
-# buffers, TickLog(n, *Recorder.tick_buffers()).
+# "sphere": a = centre, b = [radius]), plus set_torque_limit(limit) for a controller's
+# torque_limit and set_memory(alpha, beta, dt, horizon, *CycleMemory.buffers) for the
+# repetitive controller. TickLog: the recorder's row buffers,
+# TickLog(n, *Recorder.tick_buffers()).
 
 
 def _diagnose(err: TypeError, **arrays: object) -> NoReturn:

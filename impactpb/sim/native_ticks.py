@@ -3,7 +3,7 @@
 Eligible runs (``SimSettings.native_ticks``, on by default), single or batch: one step per
 tick, exactly the shipped :class:`~impactpb.control.PassivityPD` or
 :class:`~impactpb.control.RepetitiveController` with diagonal gains (a scalar or per-joint
-β, no ``torque_limit``), a :class:`~impactpb.reference.CubicImpactReference`, a
+β; a ``torque_limit`` or none), a :class:`~impactpb.reference.CubicImpactReference`, a
 :class:`~impactpb.surfaces.Plane` or :class:`~impactpb.surfaces.Sphere` and an unperturbed
 plant: what
 :meth:`~impactpb.sim.kernel.RobotKernel.run_ticks` reproduces with the same float operations.
@@ -60,8 +60,6 @@ def native_plan(
         return None
     if isinstance(ctrl, RepetitiveController) and ctrl.learning_gain.diagonal is None:
         return None  # the compiled ticks take a diagonal β only
-    if ctrl.torque_limit is not None:
-        return None  # nor a saturated torque
     plan = TickPlan(
         n, st.dt, st.duration, st.n_ticks, st.log_every, st.dip_margin, DIP_SAFETY,
         st.max_speed, -PHASE_TOL, np.ascontiguousarray(kv, dtype=np.float64),
@@ -69,6 +67,8 @@ def native_plan(
         np.ascontiguousarray(ref.coefficients, dtype=np.float64), ref.duration,
         *surface_args,
     )
+    if ctrl.torque_limit is not None:
+        plan.set_torque_limit(np.ascontiguousarray(ctrl.torque_limit, dtype=np.float64))
     if isinstance(ctrl, RepetitiveController):
         mem = ctrl.cycle_memory
         beta = np.ascontiguousarray(ctrl.learning_gain.diagonal, dtype=np.float64)
