@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 from typing import Any
 
@@ -66,6 +67,34 @@ def test_native_ticks_are_refused_for_a_perturbed_plant() -> None:
     args = (b.settings, b.controller, b.reference, b.surface, 2)
     assert native_plan(*args) is not None
     assert native_plan(*args, perturbed=True) is None
+
+
+def test_a_restitution_drawn_per_impact_keeps_the_native_ticks(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Only the event path (in Python) applies a sampled law: the compiled ticks run, and
+    the run, its draws included, is the Python loop's."""
+    from impactpb.sim.kernel import RobotKernel
+
+    calls: list[int] = []
+    original = RobotKernel.run_ticks
+
+    def spy(self: RobotKernel, *args: Any) -> Any:
+        calls.append(1)
+        return original(self, *args)
+
+    monkeypatch.setattr(RobotKernel, "run_ticks", spy)
+    b = _built("plant.restitution={uniform: [0.3, 0.7]}", "plant.seed=4", duration=6.0)
+    fast = b.run()
+    assert calls
+    calls.clear()
+    slow = dataclasses.replace(b, settings=dataclasses.replace(b.settings,
+                                                               native_ticks=False)).run()
+    assert not calls
+    ratio = _restitutions(fast)
+    assert ratio.size >= 5 and np.ptp(ratio) > 0.05
+    for name in ("t", "q", "v", "tau", "impact_t", "impact_v_post"):
+        np.testing.assert_array_equal(getattr(fast, name), getattr(slow, name), err_msg=name)
 
 
 # ---------------------------------------------------------------------- restitution

@@ -4,8 +4,8 @@ Eligible runs (``SimSettings.native_ticks``, on by default), single or batch: on
 tick, exactly the shipped :class:`~impactpb.control.PassivityPD` or
 :class:`~impactpb.control.RepetitiveController` with diagonal gains (a scalar or per-joint
 β; a ``torque_limit`` or none), a :class:`~impactpb.reference.CubicImpactReference`, a
-:class:`~impactpb.surfaces.Plane` or :class:`~impactpb.surfaces.Sphere` and an unperturbed
-plant: what
+:class:`~impactpb.surfaces.Plane` or :class:`~impactpb.surfaces.Sphere` and a plant whose
+measurements and torques are unperturbed (its restitution may be drawn per impact): what
 :meth:`~impactpb.sim.kernel.RobotKernel.run_ticks` reproduces with the same float operations.
 While no robot has failed or is in sustained contact, the simulation loop hands the ticks up
 to the next progress report to one ``run_ticks`` call, which runs them for every robot and
@@ -44,8 +44,10 @@ def native_plan(
 ) -> TickPlan | None:
     """The kernel's plan when the compiled ticks can run this run (see the module), else None.
 
-    ``perturbed``: the plant has :class:`~impactpb.sim.perturbations.PlantPerturbations`,
-    which only the Python tick applies.
+    ``perturbed``: the run measures or actuates through a
+    :class:`~impactpb.sim.perturbations.PerturbedIO` (delay, noise, a plant torque limit,
+    Coulomb friction), which only the Python tick applies. A restitution drawn per impact
+    alone leaves the ticks as they are: the event path, in Python, applies its law.
     """
     st, ctrl, ref = settings, controller, reference
     if perturbed or not (st.native_ticks and st.substeps == 1):
