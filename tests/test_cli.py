@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 import pytest
 import yaml
+from call_counter import count_calls
 from config_data import DATA, PASSIVE, VALID, raw_valid
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -346,14 +347,7 @@ def test_run_figures_show_the_cycle_table_of_the_metrics(
 ) -> None:
     import impactpb.analysis as analysis
 
-    calls: list[int] = []
-    table = analysis.cycle_table
-
-    def counted(*args: Any, **kwargs: Any) -> Any:
-        calls.append(1)
-        return table(*args, **kwargs)
-
-    monkeypatch.setattr(analysis, "cycle_table", counted)
+    calls = count_calls(monkeypatch, analysis, "cycle_table")
     out_dir = tmp_path / "r"
     code, out, err = run_cli(["run", str(VALID), "--out", str(out_dir), "--quiet",
                               "--set", "sim.duration=2.5"])

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
+from call_counter import count_calls
 
 import impactpb as ipb
 from impactpb.robot import Robot
@@ -21,15 +22,7 @@ from impactpb.robot.locking import reduction
 @pytest.fixture
 def mesh_loads(monkeypatch: pytest.MonkeyPatch) -> list[int]:
     """Counts the calls of ``pin.buildGeomFromUrdfString`` (the mesh loading)."""
-    calls: list[int] = []
-    original = pin.buildGeomFromUrdfString
-
-    def counted(*args: object, **kwargs: object) -> object:
-        calls.append(1)
-        return original(*args, **kwargs)
-
-    monkeypatch.setattr(pin, "buildGeomFromUrdfString", counted)
-    return calls
+    return count_calls(monkeypatch, pin, "buildGeomFromUrdfString")
 
 
 def test_the_meshes_are_loaded_on_first_use_only(mesh_loads: list[int]) -> None:

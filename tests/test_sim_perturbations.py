@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from call_counter import count_calls
 from numpy.typing import NDArray
 
 import impactpb as ipb
@@ -76,14 +77,7 @@ def test_a_restitution_drawn_per_impact_keeps_the_native_ticks(
     the run, its draws included, is the Python loop's."""
     from impactpb.sim.kernel import RobotKernel
 
-    calls: list[int] = []
-    original = RobotKernel.run_ticks
-
-    def spy(self: RobotKernel, *args: Any) -> Any:
-        calls.append(1)
-        return original(self, *args)
-
-    monkeypatch.setattr(RobotKernel, "run_ticks", spy)
+    calls = count_calls(monkeypatch, RobotKernel, "run_ticks")
     b = _built("plant.restitution={uniform: [0.3, 0.7]}", "plant.seed=4", duration=6.0)
     fast = b.run()
     assert calls
