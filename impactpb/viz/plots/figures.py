@@ -5,9 +5,10 @@
                            impacts as vertical lines
 ``tracking_errors.png``    Δq = q − q_d [rad] and Δq̇ = q̇ − q̇_d [rad/s] over time,
                            with each cycle's feedforward peak marked (given a cycle
-                           table)
+                           table; beyond 50 cycles the largest only)
 ``tip_path.png``           Fig. 6 style: the tip path in the plane of motion, desired
                            x_d = f(q_d) and actual x = f(q), the surface's trace, impacts
+                           (a long log through every k-th row, at most 50,000)
 ``cycles.png``             per cycle i: T_i against T_d with the T_d ± T_s band of
                            assumption (19), max |Δq| (log), and given a cycle table
                            max |Δq̇| (whole cycle, after the window) and V(t_si⁺),
@@ -46,7 +47,7 @@ FloatArray = npt.NDArray[np.float64]
 __all__ = ["TIP_PATH_POINTS", "write_figures"]
 
 #: Most rows of a log the tip path figure draws (per path): its tip positions are
-#: evaluated one state at a time (about 2 µs each), and a figure cannot show more.
+#: evaluated one state at a time, and a figure cannot show more.
 TIP_PATH_POINTS = 50_000
 
 _LOGGED = ("v", "q_d", "v_d", "impact_t", "impact_q", "cycle_times")
