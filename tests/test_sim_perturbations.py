@@ -63,11 +63,17 @@ def test_an_empty_plant_section_changes_nothing_bit_for_bit() -> None:
     assert _built("plant={}").plant.perturbations is None
 
 
-def test_native_ticks_are_refused_for_a_perturbed_plant() -> None:
+def test_native_ticks_are_refused_for_perturbed_measurements_or_friction() -> None:
     b = _built()
     args = (b.settings, b.controller, b.reference, b.surface, 2)
     assert native_plan(*args) is not None
-    assert native_plan(*args, perturbed=True) is None
+    rng = np.random.default_rng(0)
+    for pert in (PlantPerturbations(delay=1), PlantPerturbations(noise_v=0.01),
+                 PlantPerturbations(coulomb=[0.1]),
+                 PlantPerturbations(torque_limit=[5.0], delay=1)):
+        assert native_plan(*args, PerturbedIO(pert, 1, 2, rng)) is None, pert
+    saturated = PerturbedIO(PlantPerturbations(torque_limit=[5.0]), 1, 2, rng)
+    assert native_plan(*args, saturated) is not None
 
 
 def test_a_restitution_drawn_per_impact_keeps_the_native_ticks(
@@ -89,6 +95,36 @@ def test_a_restitution_drawn_per_impact_keeps_the_native_ticks(
     assert ratio.size >= 5 and np.ptp(ratio) > 0.05
     for name in ("t", "q", "v", "tau", "impact_t", "impact_v_post"):
         np.testing.assert_array_equal(getattr(fast, name), getattr(slow, name), err_msg=name)
+
+
+@pytest.mark.parametrize(("name", "sets"), [
+    ("studies/f_torque_1p2x", ()),
+    ("studies/f_torque_1p2x_pd", ()),
+    ("studies/f_torque_1p2x", ("controller.torque_limit=[5.0, 8.0]",)),
+], ids=["repetitive", "pd", "and-a-controller-limit"])
+def test_a_plant_torque_limit_alone_keeps_the_native_ticks(
+    monkeypatch: pytest.MonkeyPatch, name: str, sets: tuple[str, ...]
+) -> None:
+    """The plant's saturation, its only perturbation, is applied by the compiled ticks (with
+    the controller's own limit: the tighter one): the Python loop's run bit for bit."""
+    from impactpb.sim.kernel import RobotKernel
+
+    calls = count_calls(monkeypatch, RobotKernel, "run_ticks")
+    b = ipb.load_experiment(name, ["sim.duration=6", *sets]).build()
+    limit = b.plant.perturbations.torque_limit
+    fast = b.run()
+    assert calls
+    calls.clear()
+    slow = dataclasses.replace(b, settings=dataclasses.replace(b.settings,
+                                                               native_ticks=False)).run()
+    assert not calls
+    tau = np.abs(np.asarray(fast.tau))
+    if sets:
+        limit = np.minimum(limit, [5.0, 8.0])
+    assert np.all(tau <= limit) and np.any(np.isclose(tau, limit).sum(axis=0) > 20)
+    assert int(fast.impact_count) >= 4
+    for field in ("t", "q", "v", "tau", "impact_t", "impact_v_post", "cycle_times"):
+        np.testing.assert_array_equal(getattr(fast, field), getattr(slow, field), err_msg=field)
 
 
 # ---------------------------------------------------------------------- restitution

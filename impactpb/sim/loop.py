@@ -170,7 +170,7 @@ class _Run:
         self.controller.reset(self.B)
         ticks = st.n_ticks
         plan = native_plan(st, self.controller, self.reference, self.plant.surface, self.n,
-                           perturbed=self.io is not None)
+                           self.io)
         k = 0
         while k < ticks:
             if plan is not None and k > 0 and self._native_ready():

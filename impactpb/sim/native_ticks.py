@@ -5,7 +5,8 @@ tick, exactly the shipped :class:`~impactpb.control.PassivityPD` or
 :class:`~impactpb.control.RepetitiveController` with diagonal gains (a scalar or per-joint
 β; a ``torque_limit`` or none), a :class:`~impactpb.reference.CubicImpactReference`, a
 :class:`~impactpb.surfaces.Plane` or :class:`~impactpb.surfaces.Sphere` and a plant whose
-measurements and torques are unperturbed (its restitution may be drawn per impact): what
+measurements are exact and whose torque is at most saturated (its restitution may be drawn
+per impact): what
 :meth:`~impactpb.sim.kernel.RobotKernel.run_ticks` reproduces with the same float operations.
 While no robot has failed or is in sustained contact, the simulation loop hands the ticks up
 to the next progress report to one ``run_ticks`` call, which runs them for every robot and
@@ -24,6 +25,7 @@ from impactpb.control import Controller, PassivityPD, RepetitiveController
 from impactpb.reference import PHASE_TOL, CubicImpactReference, Reference
 from impactpb.sim.hermite import DIP_SAFETY
 from impactpb.sim.kernel import TickPlan
+from impactpb.sim.perturbations import PerturbedIO
 from impactpb.sim.settings import SimSettings
 from impactpb.surfaces import Plane, Sphere, Surface
 
@@ -40,17 +42,21 @@ def native_plan(
     reference: Reference | None,
     surface: Surface,
     n: int,
-    perturbed: bool = False,
+    io: PerturbedIO | None = None,
 ) -> TickPlan | None:
     """The kernel's plan when the compiled ticks can run this run (see the module), else None.
 
-    ``perturbed``: the run measures or actuates through a
-    :class:`~impactpb.sim.perturbations.PerturbedIO` (delay, noise, a plant torque limit,
-    Coulomb friction), which only the Python tick applies. A restitution drawn per impact
-    alone leaves the ticks as they are: the event path, in Python, applies its law.
+    ``io``: what the run measures and actuates through, None when nothing is perturbed (a
+    restitution drawn per impact alone leaves the ticks as they are: the event path, in
+    Python, applies its law). A delay, noise or Coulomb friction only the Python tick
+    applies; a plant torque limit alone (``PlantPerturbations.saturation_only``) the ticks
+    apply with the controller's own ``torque_limit``: the tighter of the two, as the two
+    clips in turn.
     """
     st, ctrl, ref = settings, controller, reference
-    if perturbed or not (st.native_ticks and st.substeps == 1):
+    if io is not None and not io.pert.saturation_only:
+        return None
+    if not (st.native_ticks and st.substeps == 1):
         return None
     surface_args = _surface_args(surface)
     if type(ref) is not CubicImpactReference or surface_args is None:
@@ -69,8 +75,11 @@ def native_plan(
         np.ascontiguousarray(ref.coefficients, dtype=np.float64), ref.duration,
         *surface_args,
     )
-    if ctrl.torque_limit is not None:
-        plan.set_torque_limit(np.ascontiguousarray(ctrl.torque_limit, dtype=np.float64))
+    plant_limit = None if io is None else io.pert.torque_limit
+    limits = [np.broadcast_to(np.asarray(x, dtype=np.float64), (n,))
+              for x in (ctrl.torque_limit, plant_limit) if x is not None]
+    if limits:
+        plan.set_torque_limit(np.ascontiguousarray(np.min(limits, axis=0)))
     if isinstance(ctrl, RepetitiveController):
         mem = ctrl.cycle_memory
         beta = np.ascontiguousarray(ctrl.learning_gain.diagonal, dtype=np.float64)

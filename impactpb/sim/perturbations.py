@@ -110,6 +110,12 @@ class PlantPerturbations:
                 or self.noise_v > 0.0 or self.coulomb is not None)
 
     @property
+    def saturation_only(self) -> bool:
+        """Whether the loop's one change is the torque limit (measurements exact, no friction)."""
+        return (self.torque_limit is not None and self.delay == 0 and self.noise_q == 0.0
+                and self.noise_v == 0.0 and self.coulomb is None)
+
+    @property
     def active(self) -> bool:
         """Whether anything differs from the unperturbed plant."""
         return self.io_active or self.restitution_range is not None
