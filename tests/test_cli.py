@@ -358,6 +358,20 @@ def test_run_figures_show_the_cycle_table_of_the_metrics(
     assert len(calls) == 1  # the figures draw the metrics' table, not a second evaluation
 
 
+def test_run_says_why_its_ticks_ran_in_python(tmp_path: Path) -> None:
+    code, out, err = run_cli(["run", str(PASSIVE), "--out", str(tmp_path / "p"),
+                              "--no-figures", "--set", "sim.duration=0.5"])
+    assert code == 0, err
+    assert "ticks: in Python (no reference)" in out
+    assert json.loads((tmp_path / "p" / "metrics.json").read_text())["tick_loop"] == \
+        "no reference"
+    code, out, err = run_cli(["run", str(VALID), "--out", str(tmp_path / "v"),
+                              "--no-figures"])
+    assert code == 0, err
+    assert "ticks:" not in out
+    assert json.loads((tmp_path / "v" / "metrics.json").read_text())["tick_loop"] == "compiled"
+
+
 def test_run_batch_with_figures_and_html(tmp_path: Path) -> None:
     out_dir = tmp_path / "batch"
     code, out, err = run_cli([

@@ -254,19 +254,24 @@ def test_native_ticks_on_the_shipped_sphere_in_a_batch(
     _assert_same_run(fast, slow, (seen_fast, seen_slow), memory, controller)
 
 
-def test_ineligible_runs_use_the_python_loop(kernel_calls: list[tuple[int, int]]) -> None:
+def test_ineligible_runs_use_the_python_loop_and_say_why(
+    kernel_calls: list[tuple[int, int]],
+) -> None:
     b = _built("paper_2link_pd", 3.0)
+    assert _run(b, True)[0].meta["tick_loop"] == "compiled" and kernel_calls
+    kernel_calls.clear()
     # a box whose face x = -0.2 is the paper's wall around the impact point
     block = Box((-1.2, -0.3, 0.0), (1.0, 5.0, 5.0))
-    plant = Plant(b.plant.robot, block, b.plant.restitution)
-    traj, _, _ = _run(b, True, plant=plant)
-    assert int(traj.impact_count) >= 2 and not kernel_calls
     kv = np.array([[5.0, 0.1], [0.1, 2.0]])
-    matrix = PassivityPD(kv, np.diag([25.0, 4.0]))
-    traj, _, _ = _run(b, True, controller=matrix)
-    assert int(traj.impact_count) >= 2 and not kernel_calls
-    traj, _, _ = _run(b, True, substeps=2)
-    assert int(traj.impact_count) >= 2 and not kernel_calls
+    for changes, why in [
+        ({"plant": Plant(b.plant.robot, block, b.plant.restitution)}, "the surface Box"),
+        ({"controller": PassivityPD(kv, np.diag([25.0, 4.0]))}, "not diagonal"),
+        ({"substeps": 2}, "sim.substeps > 1"),
+    ]:
+        traj, _, _ = _run(b, True, **changes)
+        assert int(traj.impact_count) >= 2 and not kernel_calls
+        assert why in traj.meta["tick_loop"], changes
+    assert _run(b, False)[0].meta["tick_loop"] == "SimSettings.native_ticks is off"
 
 
 def test_divergence_inside_native_ticks_is_reported_at_its_tick(

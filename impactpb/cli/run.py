@@ -130,6 +130,9 @@ def _summary(exp: Experiment, metrics: dict[str, Any], out_dir: Path, written: l
               f"{w.get('impacts_max')}, worst max |dq| over the last 5 s "
               f"{num(w.get('max_abs_dq_last_5s'), 'rad')}, min f "
               f"{num(w.get('min_signed_distance'), 'm')}")
+    loop = metrics.get("tick_loop")
+    if loop not in (None, "compiled"):  # the slow path: say why
+        print(f"  ticks: in Python ({loop})")
     print(f"  outputs: {out_dir}/ ({', '.join(written)})")
 
 

@@ -14,6 +14,9 @@ over the batch under ``worst``):
 ``accuracy``                    the integration-error estimate of the run
                                 (:mod:`impactpb.sim.accuracy`): ``error_q`` [rad],
                                 ``energy_error`` [-], their tolerances and ``ok``
+``tick_loop``                   ``compiled`` when the kernel may run the control ticks,
+                                else why they all run in Python
+                                (:func:`impactpb.sim.native_ticks.native_refusal`)
 ``impacts``                     number of impacts
 ``impact_times``                t_si [s]
 ``cycle_times``                 T_i = t_si − t_s(i−1) [s]
@@ -229,6 +232,7 @@ def compute_metrics(
         "steps": _steps(trajectory, int(t.size)),
         "batch_size": int(q.shape[0]) if q.ndim == 3 else 1,
         "accuracy": _meta(trajectory).get("accuracy"),
+        "tick_loop": _meta(trajectory).get("tick_loop"),
     }
     _add_robot_metrics(out, trajectory, robot, period, overrun, built)
     out["versions"] = versions()

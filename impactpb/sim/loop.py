@@ -40,7 +40,7 @@ from impactpb.sim.hybrid import HybridStepper
 from impactpb.sim.interrupts import execute_interruptible
 from impactpb.sim.kernel import BACKEND, RobotKernel, TickLog, TickPlan
 from impactpb.sim.kinematics import TipGap
-from impactpb.sim.native_ticks import native_plan, native_ticks_end
+from impactpb.sim.native_ticks import native_plan, native_refusal, native_ticks_end
 from impactpb.sim.perturbations import start_run
 from impactpb.sim.plant import Plant
 from impactpb.sim.recorder import Recorder
@@ -150,8 +150,7 @@ class _Run:
             self.t_last, self.batched, self.io,
         )
         self.vmax = float(np.max(np.abs(initial.v)))  # largest |q̇| of the state [rad/s]
-        self.steps = 0
-        self.event_steps = 0
+        self.steps = self.event_steps = 0
         self.checked = False  # output shapes of the reference and the controller
         self.next_progress = 0.0  # simulated time of the next progress report [s]
         self.progress_tick = -1  # the tick of the latest report
@@ -387,6 +386,8 @@ class _Run:
             "reference": None if self.reference is None else type(self.reference).__name__,
             "settings": self.settings.as_dict(),
             "backend": BACKEND,
+            "tick_loop": native_refusal(self.settings, self.controller, self.reference,
+                                        self.plant.surface, self.io) or "compiled",
             "threads": self.threads,
             "steps": self.steps,
             "event_steps": self.event_steps,

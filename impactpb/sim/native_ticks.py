@@ -18,6 +18,7 @@ runs in Python (the output shape checks); other runs take the Python tick throug
 from __future__ import annotations
 
 import math
+from typing import cast
 
 import numpy as np
 
@@ -29,11 +30,50 @@ from impactpb.sim.perturbations import PerturbedIO
 from impactpb.sim.settings import SimSettings
 from impactpb.surfaces import Plane, Sphere, Surface
 
-__all__ = ["NATIVE_TICKS_MAX", "native_plan", "native_ticks_end"]
+__all__ = ["NATIVE_TICKS_MAX", "native_plan", "native_refusal", "native_ticks_end"]
 
 #: Most robot-ticks (ticks × robots) of one native-ticks kernel call (about 30 ms of 2-link
 #: arms): the GIL-free call delays signal handlers (Ctrl-C) at most that long.
 NATIVE_TICKS_MAX = 10_000
+
+
+def native_refusal(
+    settings: SimSettings,
+    controller: Controller,
+    reference: Reference | None,
+    surface: Surface,
+    io: PerturbedIO | None = None,
+) -> str | None:
+    """Why the compiled ticks cannot run this run (see the module), or None when they can.
+
+    ``io``: what the run measures and actuates through, None when nothing is perturbed (a
+    restitution drawn per impact alone leaves the ticks as they are: the event path, in
+    Python, applies its law). A delay, noise or Coulomb friction only the Python tick
+    applies; a plant torque limit alone (``PlantPerturbations.saturation_only``) the ticks
+    apply with the controller's own ``torque_limit``: the tighter of the two, as the two
+    clips in turn.
+    """
+    ctrl = controller
+    if not settings.native_ticks:
+        return "SimSettings.native_ticks is off"
+    if settings.substeps != 1:
+        return "sim.substeps > 1"
+    if io is not None and not io.pert.saturation_only:
+        return "the plant's measurement delay, noise or Coulomb friction"
+    if reference is None:
+        return "no reference"
+    if type(reference) is not CubicImpactReference:
+        return f"the reference {type(reference).__name__} (they take CubicImpactReference)"
+    if _surface_args(surface) is None:
+        return f"the surface {type(surface).__name__} (they take a Plane or a Sphere)"
+    if type(ctrl) is not PassivityPD and type(ctrl) is not RepetitiveController:
+        return (f"the controller {type(ctrl).__name__} (they take PassivityPD or "
+                f"RepetitiveController)")
+    if ctrl.kv.diagonal is None or ctrl.kp.diagonal is None:
+        return "gains K_v, K_p that are not diagonal"
+    if isinstance(ctrl, RepetitiveController) and ctrl.learning_gain.diagonal is None:
+        return "a learning gain β that is not diagonal"
+    return None
 
 
 def native_plan(
@@ -44,30 +84,18 @@ def native_plan(
     n: int,
     io: PerturbedIO | None = None,
 ) -> TickPlan | None:
-    """The kernel's plan when the compiled ticks can run this run (see the module), else None.
+    """The kernel's plan when the compiled ticks can run this run, else None.
 
-    ``io``: what the run measures and actuates through, None when nothing is perturbed (a
-    restitution drawn per impact alone leaves the ticks as they are: the event path, in
-    Python, applies its law). A delay, noise or Coulomb friction only the Python tick
-    applies; a plant torque limit alone (``PlantPerturbations.saturation_only``) the ticks
-    apply with the controller's own ``torque_limit``: the tighter of the two, as the two
-    clips in turn.
+    See :func:`native_refusal` for when they can and for ``io``.
     """
-    st, ctrl, ref = settings, controller, reference
-    if io is not None and not io.pert.saturation_only:
+    if native_refusal(settings, controller, reference, surface, io) is not None:
         return None
-    if not (st.native_ticks and st.substeps == 1):
-        return None
-    surface_args = _surface_args(surface)
-    if type(ref) is not CubicImpactReference or surface_args is None:
-        return None
-    if type(ctrl) is not PassivityPD and type(ctrl) is not RepetitiveController:
-        return None
+    st = settings
+    ctrl = cast(PassivityPD | RepetitiveController, controller)
+    ref = cast(CubicImpactReference, reference)
+    surface_args = cast(tuple[str, np.ndarray, np.ndarray], _surface_args(surface))
     kv, kp = ctrl.kv.diagonal, ctrl.kp.diagonal
-    if kv is None or kp is None:
-        return None
-    if isinstance(ctrl, RepetitiveController) and ctrl.learning_gain.diagonal is None:
-        return None  # the compiled ticks take a diagonal β only
+    assert kv is not None and kp is not None  # native_refusal's condition
     plan = TickPlan(
         n, st.dt, st.duration, st.n_ticks, st.log_every, st.dip_margin, DIP_SAFETY,
         st.max_speed, -PHASE_TOL, np.ascontiguousarray(kv, dtype=np.float64),
