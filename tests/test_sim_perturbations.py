@@ -76,21 +76,28 @@ def test_native_ticks_are_refused_for_perturbed_measurements_or_friction() -> No
     assert native_plan(*args, saturated) is not None
 
 
-def test_a_restitution_drawn_per_impact_keeps_the_native_ticks(
-    monkeypatch: pytest.MonkeyPatch,
-) -> None:
-    """Only the event path (in Python) applies a sampled law: the compiled ticks run, and
-    the run, its draws included, is the Python loop's."""
+def _native_and_python(monkeypatch: pytest.MonkeyPatch, b: Any) -> tuple[Any, Any]:
+    """The built experiment's run on the compiled ticks (checked to take them), then on the
+    Python ticks."""
     from impactpb.sim.kernel import RobotKernel
 
     calls = count_calls(monkeypatch, RobotKernel, "run_ticks")
-    b = _built("plant.restitution={uniform: [0.3, 0.7]}", "plant.seed=4", duration=6.0)
     fast = b.run()
     assert calls
     calls.clear()
     slow = dataclasses.replace(b, settings=dataclasses.replace(b.settings,
                                                                native_ticks=False)).run()
     assert not calls
+    return fast, slow
+
+
+def test_a_restitution_drawn_per_impact_keeps_the_native_ticks(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Only the event path (in Python) applies a sampled law: the compiled ticks run, and
+    the run, its draws included, is the Python loop's."""
+    b = _built("plant.restitution={uniform: [0.3, 0.7]}", "plant.seed=4", duration=6.0)
+    fast, slow = _native_and_python(monkeypatch, b)
     ratio = _restitutions(fast)
     assert ratio.size >= 5 and np.ptp(ratio) > 0.05
     for name in ("t", "q", "v", "tau", "impact_t", "impact_v_post"):
@@ -107,17 +114,9 @@ def test_a_plant_torque_limit_alone_keeps_the_native_ticks(
 ) -> None:
     """The plant's saturation, its only perturbation, is applied by the compiled ticks (with
     the controller's own limit: the tighter one): the Python loop's run bit for bit."""
-    from impactpb.sim.kernel import RobotKernel
-
-    calls = count_calls(monkeypatch, RobotKernel, "run_ticks")
     b = ipb.load_experiment(name, ["sim.duration=6", *sets]).build()
     limit = b.plant.perturbations.torque_limit
-    fast = b.run()
-    assert calls
-    calls.clear()
-    slow = dataclasses.replace(b, settings=dataclasses.replace(b.settings,
-                                                               native_ticks=False)).run()
-    assert not calls
+    fast, slow = _native_and_python(monkeypatch, b)
     tau = np.abs(np.asarray(fast.tau))
     if sets:
         limit = np.minimum(limit, [5.0, 8.0])
