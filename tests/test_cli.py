@@ -229,6 +229,18 @@ def test_check_passive_config() -> None:
     assert code == 0, err
     assert "reference: none (passive run)" in out
     assert "controller: none (tau = 0)" in out
+    assert "ticks: in Python (no reference)" in out
+
+
+@pytest.mark.parametrize(("name", "ticks"), [
+    ("paper_2link", "ticks: compiled"),
+    ("studies/h_noise", "ticks: in Python (the plant's measurement delay, noise or Coulomb"),
+    ("studies/d_random_e", "ticks: compiled"),
+])
+def test_check_says_which_tick_loop_runs(name: str, ticks: str) -> None:
+    code, out, err = run_cli(["check", name])
+    assert code == 0, err
+    assert ticks in out
 
 
 def test_robots_lists_the_arms() -> None:

@@ -102,7 +102,7 @@ def test_beta_rejections() -> None:
 def test_native_ticks_take_a_diagonal_beta_only() -> None:
     built = load_experiment("paper_2link").build()
     settings = SimSettings(duration=1.0, control_rate=1000)
-    args = (built.reference, built.surface, 2)
+    args = (built.reference, built.plant, 2)
     assert native_plan(settings, built.controller, *args) is not None
     for beta in ([1.0, 0.5], [[1.0, 0.0], [0.0, 0.5]]):
         diagonal = RepetitiveController([5.0, 2.0], [25.0, 4.0], 5.0, beta, 1e-3, 1.3)

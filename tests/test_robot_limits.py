@@ -70,8 +70,8 @@ def test_native_ticks_take_saturated_controllers() -> None:
     args = (SimSettings(duration=1.0, control_rate=1000), )
     sat = PassivityPD([5.0, 2.0], [25.0, 4.0], torque_limit=[3.0, 1.0])
     plain = PassivityPD([5.0, 2.0], [25.0, 4.0])
-    assert native_plan(*args, plain, built.reference, built.surface, 2) is not None
-    assert native_plan(*args, sat, built.reference, built.surface, 2) is not None
+    assert native_plan(*args, plain, built.reference, built.plant, 2) is not None
+    assert native_plan(*args, sat, built.reference, built.plant, 2) is not None
 
 
 def test_torque_limit_urdf_holds_the_effort_limits_in_a_run() -> None:

@@ -65,15 +65,18 @@ def test_an_empty_plant_section_changes_nothing_bit_for_bit() -> None:
 
 def test_native_ticks_are_refused_for_perturbed_measurements_or_friction() -> None:
     b = _built()
-    args = (b.settings, b.controller, b.reference, b.surface, 2)
-    assert native_plan(*args) is not None
-    rng = np.random.default_rng(0)
+
+    def plan(pert: PlantPerturbations | None) -> Any:
+        plant = Plant(b.plant.robot, b.surface, b.plant.restitution, perturbations=pert)
+        return native_plan(b.settings, b.controller, b.reference, plant, 2)
+
+    assert plan(None) is not None
     for pert in (PlantPerturbations(delay=1), PlantPerturbations(noise_v=0.01),
                  PlantPerturbations(coulomb=[0.1]),
                  PlantPerturbations(torque_limit=[5.0], delay=1)):
-        assert native_plan(*args, PerturbedIO(pert, 1, 2, rng)) is None, pert
-    saturated = PerturbedIO(PlantPerturbations(torque_limit=[5.0]), 1, 2, rng)
-    assert native_plan(*args, saturated) is not None
+        assert plan(pert) is None, pert
+    assert plan(PlantPerturbations(torque_limit=[5.0])) is not None
+    assert plan(PlantPerturbations(restitution_range=(0.3, 0.7))) is not None
 
 
 def _native_and_python(monkeypatch: pytest.MonkeyPatch, b: Any) -> tuple[Any, Any]:

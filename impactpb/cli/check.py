@@ -232,6 +232,7 @@ def check_command(args: argparse.Namespace) -> int:
             inside the surface (exit code 2).
     """
     from impactpb.config import load_experiment
+    from impactpb.sim.native_ticks import native_refusal
 
     exp = load_experiment(args.config, overrides=args.overrides)
     rate_auto = exp.config.sim.control_rate == "auto"
@@ -251,5 +252,7 @@ def check_command(args: argparse.Namespace) -> int:
     picked = " (picked by control_rate: auto, docs/gains.md)" if rate_auto else ""
     print(f"sim: duration {s.duration:g} s, control rate {s.rate:g} Hz{picked}, "
           f"{s.substeps} RK4 substep(s) per tick")
+    why = native_refusal(built.settings, built.controller, built.reference, built.plant)
+    print("  ticks: compiled" if why is None else f"  ticks: in Python ({why})")
     print("ok: the config is valid")
     return EXIT_OK

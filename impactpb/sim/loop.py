@@ -168,8 +168,7 @@ class _Run:
         st = self.settings
         self.controller.reset(self.B)
         ticks = st.n_ticks
-        plan = native_plan(st, self.controller, self.reference, self.plant.surface, self.n,
-                           self.io)
+        plan = native_plan(st, self.controller, self.reference, self.plant, self.n)
         k = 0
         while k < ticks:
             if plan is not None and k > 0 and self._native_ready():
@@ -387,7 +386,7 @@ class _Run:
             "settings": self.settings.as_dict(),
             "backend": BACKEND,
             "tick_loop": native_refusal(self.settings, self.controller, self.reference,
-                                        self.plant.surface, self.io) or "compiled",
+                                        self.plant) or "compiled",
             "threads": self.threads,
             "steps": self.steps,
             "event_steps": self.event_steps,

@@ -26,7 +26,7 @@ from impactpb.control import Controller, PassivityPD, RepetitiveController
 from impactpb.reference import PHASE_TOL, CubicImpactReference, Reference
 from impactpb.sim.hermite import DIP_SAFETY
 from impactpb.sim.kernel import TickPlan
-from impactpb.sim.perturbations import PerturbedIO
+from impactpb.sim.plant import Plant
 from impactpb.sim.settings import SimSettings
 from impactpb.surfaces import Plane, Sphere, Surface
 
@@ -41,31 +41,30 @@ def native_refusal(
     settings: SimSettings,
     controller: Controller,
     reference: Reference | None,
-    surface: Surface,
-    io: PerturbedIO | None = None,
+    plant: Plant,
 ) -> str | None:
     """Why the compiled ticks cannot run this run (see the module), or None when they can.
 
-    ``io``: what the run measures and actuates through, None when nothing is perturbed (a
-    restitution drawn per impact alone leaves the ticks as they are: the event path, in
-    Python, applies its law). A delay, noise or Coulomb friction only the Python tick
-    applies; a plant torque limit alone (``PlantPerturbations.saturation_only``) the ticks
-    apply with the controller's own ``torque_limit``: the tighter of the two, as the two
-    clips in turn.
+    Of the plant's perturbations, a restitution drawn per impact leaves the ticks as they
+    are (the event path, in Python, applies its law); a delay, noise or Coulomb friction
+    only the Python tick applies; a torque limit alone (``saturation_only``) the ticks apply
+    with the controller's own ``torque_limit``: the tighter of the two, as the two clips in
+    turn.
     """
     ctrl = controller
     if not settings.native_ticks:
         return "SimSettings.native_ticks is off"
     if settings.substeps != 1:
         return "sim.substeps > 1"
-    if io is not None and not io.pert.saturation_only:
+    pert = plant.perturbations
+    if pert is not None and pert.io_active and not pert.saturation_only:
         return "the plant's measurement delay, noise or Coulomb friction"
     if reference is None:
         return "no reference"
     if type(reference) is not CubicImpactReference:
         return f"the reference {type(reference).__name__} (they take CubicImpactReference)"
-    if _surface_args(surface) is None:
-        return f"the surface {type(surface).__name__} (they take a Plane or a Sphere)"
+    if _surface_args(plant.surface) is None:
+        return f"the surface {type(plant.surface).__name__} (they take a Plane or a Sphere)"
     if type(ctrl) is not PassivityPD and type(ctrl) is not RepetitiveController:
         return (f"the controller {type(ctrl).__name__} (they take PassivityPD or "
                 f"RepetitiveController)")
@@ -80,20 +79,19 @@ def native_plan(
     settings: SimSettings,
     controller: Controller,
     reference: Reference | None,
-    surface: Surface,
+    plant: Plant,
     n: int,
-    io: PerturbedIO | None = None,
 ) -> TickPlan | None:
     """The kernel's plan when the compiled ticks can run this run, else None.
 
-    See :func:`native_refusal` for when they can and for ``io``.
+    See :func:`native_refusal` for when they can.
     """
-    if native_refusal(settings, controller, reference, surface, io) is not None:
+    if native_refusal(settings, controller, reference, plant) is not None:
         return None
     st = settings
     ctrl = cast(PassivityPD | RepetitiveController, controller)
     ref = cast(CubicImpactReference, reference)
-    surface_args = cast(tuple[str, np.ndarray, np.ndarray], _surface_args(surface))
+    surface_args = cast(tuple[str, np.ndarray, np.ndarray], _surface_args(plant.surface))
     kv, kp = ctrl.kv.diagonal, ctrl.kp.diagonal
     assert kv is not None and kp is not None  # native_refusal's condition
     plan = TickPlan(
@@ -103,7 +101,8 @@ def native_plan(
         np.ascontiguousarray(ref.coefficients, dtype=np.float64), ref.duration,
         *surface_args,
     )
-    plant_limit = None if io is None else io.pert.torque_limit
+    pert = plant.perturbations
+    plant_limit = None if pert is None else pert.torque_limit
     limits = [np.broadcast_to(np.asarray(x, dtype=np.float64), (n,))
               for x in (ctrl.torque_limit, plant_limit) if x is not None]
     if limits:
