@@ -6,7 +6,7 @@ tick, exactly the shipped :class:`~impactpb.control.PassivityPD` or
 β; a ``torque_limit`` or none), a :class:`~impactpb.reference.CubicImpactReference`, a
 :class:`~impactpb.surfaces.Plane` or :class:`~impactpb.surfaces.Sphere` and a plant whose
 measurements are exact and whose torque is at most saturated (its restitution may be drawn
-per impact): what
+per impact), as :func:`native_refusal` checks: what
 :meth:`~impactpb.sim.kernel.RobotKernel.run_ticks` reproduces with the same float operations.
 While no robot has failed or is in sustained contact, the simulation loop hands the ticks up
 to the next progress report to one ``run_ticks`` call, which runs them for every robot and
