@@ -387,6 +387,36 @@ def test_batch_equals_loop(name: str, request: pytest.FixtureRequest) -> None:
     )
 
 
+def test_restitution_per_impact_of_a_batch(paper_robot: Robot) -> None:
+    """``apply(..., restitution=e)`` with one e per state is each state's own law; a row of
+    the batched result (``ImpactResult.robot``) is that state's single result."""
+    rng = np.random.default_rng(5)
+    qb = np.stack([_random_q(paper_robot, rng) for _ in range(4)])
+    vb = rng.normal(size=qb.shape)
+    wall = Plane(point=(-0.2, 0.0, 0.0), normal=(1.0, 0.0, 0.0))
+    e = np.array([0.0, 0.3, 0.7, 1.0])
+    res = ImpactLaw(paper_robot, wall, 0.5).apply(qb, vb, check_contact=False, restitution=e)
+    for b in range(4):
+        one = ImpactLaw(paper_robot, wall, float(e[b])).apply(qb[b], vb[b], check_contact=False)
+        row = res.robot(b)
+        assert row.v_post.shape == (paper_robot.n,) and not row.v_post.flags.writeable
+        np.testing.assert_allclose(row.v_post, one.v_post, rtol=0, atol=1e-14)
+        for name in ("impulse", "ke_pre", "ke_post", "normal_speed_pre", "normal_speed_post",
+                     "effective_mass"):
+            assert isinstance(getattr(row, name), float)
+            assert getattr(row, name) == getattr(res, name)[b]
+            assert getattr(row, name) == pytest.approx(getattr(one, name), rel=1e-13, abs=1e-15)
+    law = ImpactLaw(paper_robot, wall, 0.5)
+    scalar = law.apply(qb, vb, check_contact=False, restitution=0.3)
+    np.testing.assert_array_equal(scalar.v_post, ImpactLaw(paper_robot, wall, 0.3).apply(
+        qb, vb, check_contact=False).v_post)
+    for bad, message in (([0.5, 0.5], r"one per impact \(4,\)"),
+                         ([0.5, 1.5, 0.5, 0.5], r"\[0, 1\], got 1\.5"), ("x", "number")):
+        with pytest.raises(ConfigError, match=message) as info:
+            law.apply(qb, vb, check_contact=False, restitution=bad)
+        assert info.value.field == "restitution"
+
+
 def test_batch_on_the_surface(paper_robot: Robot) -> None:
     """A batch of configurations all touching the paper's wall x = −0.2 (via IK)."""
     wall = Plane(point=(-0.2, 0.0, 0.0), normal=(1.0, 0.0, 0.0))

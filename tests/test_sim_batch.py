@@ -263,3 +263,78 @@ def test_a_forked_worker_runs_batches_single_threaded(
     with multiprocessing.get_context("fork").Pool(2) as pool:
         results = pool.map_async(_forked_batch, [0, 1]).get(timeout=120)
     assert results == [(1, 300), (1, 300)]
+
+
+def _first_impact_groups(batch: Trajectory, step: float) -> list[list[int]]:
+    """Robots whose first impact falls in the same RK4 step, groups of two or more."""
+    steps = np.floor(batch.impact_t[:, 0] / step)
+    return [list(np.flatnonzero(steps == s)) for s in np.unique(steps)
+            if np.count_nonzero(steps == s) > 1]
+
+
+def test_impacts_in_one_step_go_through_the_law_together(
+    paper_robot: Robot, paper_setup: CubicImpactReference, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The robots that hit inside the same step meet the law as one batched call."""
+    from impactpb.impact import ImpactLaw
+
+    reference = paper_setup
+    dq, ddq = _errors(8)
+    rows: list[int] = []
+    original = ImpactLaw.apply
+
+    def counted(self: ImpactLaw, q: ArrayLike, v: ArrayLike, *args: object, **kw: object) -> object:
+        rows.append(1 if np.ndim(q) == 1 else int(np.shape(q)[0]))
+        return original(self, q, v, *args, **kw)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(ImpactLaw, "apply", counted)
+    settings = SimSettings(duration=1.2)
+    batch = simulate(Plant(paper_robot, WALL, 0.5), PassivityPD([5.0, 2.0], [25.0, 4.0]),
+                     reference, InitialState.from_errors(reference, dq, ddq), settings)
+    groups = _first_impact_groups(batch, settings.step)
+    assert groups  # some robots hit inside the same step
+    assert sum(rows) == batch.n_impacts
+    assert max(rows) >= max(len(g) for g in groups)
+    assert len(rows) < batch.n_impacts
+
+
+def test_a_failing_impact_fails_its_robot_alone(
+    paper_robot: Robot, paper_setup: CubicImpactReference, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A law error at one robot's impact (here a forced one) in a batched call of several
+    robots fails that robot only; the others of the same call go on as before."""
+    from impactpb.errors import ImpactError
+    from impactpb.impact import ImpactLaw
+
+    reference = paper_setup
+    dq, ddq = _errors(8)
+    plant = Plant(paper_robot, WALL, 0.5)
+    settings = SimSettings(duration=1.2)
+
+    def run() -> Trajectory:
+        return simulate(plant, PassivityPD([5.0, 2.0], [25.0, 4.0]), reference,
+                        InitialState.from_errors(reference, dq, ddq), settings)
+
+    clean = run()
+    group = _first_impact_groups(clean, settings.step)[0]
+    bad, good = group[0], group[1:]
+    bad_q = clean.impact_q[bad, 0]
+    original = ImpactLaw.apply
+
+    def failing(self: ImpactLaw, q: ArrayLike, v: ArrayLike, *args: object, **kw: object) -> object:
+        if np.any(np.all(np.atleast_2d(q) == bad_q, axis=1)):
+            raise ImpactError("a forced failure")
+        return original(self, q, v, *args, **kw)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(ImpactLaw, "apply", failing)
+    with pytest.raises(SimulationError) as info:
+        run()
+    err = info.value
+    assert err.robot == bad and "forced failure" in err.cause
+    assert err.time == pytest.approx(clean.impact_t[bad, 0], abs=settings.step)
+    traj = err.trajectory
+    assert isinstance(traj, Trajectory) and np.isnan(traj.fail_time[good]).all()
+    for i in good:
+        for name in ("q", "v", "impact_t", "impact_v_post"):
+            np.testing.assert_array_equal(getattr(traj, name)[i], getattr(clean, name)[i],
+                                          err_msg=f"{name} of robot {i}")

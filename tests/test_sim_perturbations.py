@@ -294,3 +294,29 @@ def test_plant_robot_urdf_with_other_joints_is_refused(tmp_path: Path) -> None:
     urdf.write_text(text)
     with pytest.raises(ConfigError, match="plant.robot.urdf: .*not the nominal arm's"):
         ipb.load_experiment("paper_2link", overrides=[f"plant.robot.urdf={urdf}"]).build()
+
+
+def test_sampled_restitution_draws_one_e_per_impact_of_a_batch() -> None:
+    """Impacts handed to the law together draw one e each, in order, from the run's stream."""
+    from impactpb.impact import ImpactLaw
+    from impactpb.sim.perturbations import SampledRestitutionLaw
+
+    b = _built()
+    base = b.plant.impact_law
+    law = SampledRestitutionLaw(base, 0.3, 0.7, np.random.default_rng(11))
+    rng = np.random.default_rng(2)
+    qb = rng.uniform(-1.0, 1.0, (3, 2))
+    vb = rng.normal(size=(3, 2))
+    with pytest.raises(ipb.ImpactError):  # the law still checks the contact
+        law.apply(qb, vb)
+    law = SampledRestitutionLaw(base, 0.3, 0.7, np.random.default_rng(11))
+    q_wall = np.array([b.reference.q_impact] * 3)
+    batch = law.apply(q_wall, vb)
+    single = law.apply(q_wall[0], vb[0])
+    expected = np.random.default_rng(11).uniform(0.3, 0.7, 4)
+    np.testing.assert_array_equal(law.draws, expected)
+    for j in range(3):
+        own = ImpactLaw(base.robot, base.surface, float(expected[j])).apply(q_wall[j], vb[j])
+        np.testing.assert_allclose(batch.robot(j).v_post, own.v_post, rtol=0, atol=1e-14)
+    own = ImpactLaw(base.robot, base.surface, float(expected[3])).apply(q_wall[0], vb[0])
+    np.testing.assert_allclose(single.v_post, own.v_post, rtol=0, atol=1e-14)

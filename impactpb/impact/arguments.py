@@ -46,6 +46,21 @@ def validate_restitution(restitution: Any, field: str = "impact.restitution") ->
     return e
 
 
+def restitutions(restitution: Any, batch: int) -> FloatArray | float:
+    """Check the restitution of ``batch`` impacts: one number, or one per impact (B,) [-].
+
+    Raises:
+        ConfigError: Not numbers in [0, 1], or not ``batch`` of them.
+    """
+    if np.ndim(restitution) == 0:
+        value = restitution.item() if isinstance(restitution, np.ndarray) else restitution
+        return validate_restitution(value, "restitution")
+    e = np.asarray(restitution)
+    if e.shape != (batch,):
+        raise ConfigError("restitution", f"expected one per impact ({batch},), got {e.shape}")
+    return np.array([validate_restitution(x, "restitution") for x in e.tolist()])
+
+
 def check_contact_tol(contact_tol: Any) -> float:
     """Check the contact tolerance, a positive finite distance [m].
 

@@ -24,6 +24,7 @@ from impactpb.impact.arguments import (
     check_contact_tol,
     check_robot,
     check_surface,
+    restitutions,
     validate_restitution,
 )
 from impactpb.impact.contact import (
@@ -291,7 +292,8 @@ class ImpactLaw:
         return phi[0] if single else phi
 
     def apply(
-        self, q: npt.ArrayLike, v_pre: npt.ArrayLike, check_contact: bool = True
+        self, q: npt.ArrayLike, v_pre: npt.ArrayLike, check_contact: bool = True,
+        restitution: npt.ArrayLike | None = None,
     ) -> ImpactResult:
         """Velocity jump of an impact at q, unilateral (the wall only pushes).
 
@@ -302,20 +304,24 @@ class ImpactLaw:
             q: Configuration at the impact (n,) or (B, n) [rad].
             v_pre: Joint velocity before the impact, same shape [rad/s].
             check_contact: Require the tip on the surface (``|f| ≤ contact_tol``).
+            restitution: The e of these impacts instead of the law's: a number, or one per
+                state (B,) [-], each in [0, 1].
 
         Returns:
             The :class:`ImpactResult` (single or batched like ``q``).
 
         Raises:
+            ConfigError: A ``restitution`` outside [0, 1].
             ImpactError: Tip off the surface, singular contact, or M not positive definite.
             InputError: Shapes do not match the robot.
         """
         qb, single = as_states("q", q, self._n)
         vb = as_like("v_pre", v_pre, qb.shape)
+        e = self._e if restitution is None else restitutions(restitution, qb.shape[0])
         c = self._contact(qb, check_contact, "ImpactLaw.apply", lean=single)
         vn_pre = np.einsum("bi,bi->b", c.jn, vb)
         m_eff = 1.0 / c.jn_minv_jn
-        impulse = np.where(vn_pre < 0.0, -(1.0 + self._e) * m_eff * vn_pre, 0.0)  # λ ≥ 0
+        impulse = np.where(vn_pre < 0.0, -(1.0 + e) * m_eff * vn_pre, 0.0)  # λ ≥ 0
         v_post = vb + impulse[:, None] * c.minv_jn  # M Δq̇ = Jnᵀ λ  →  Δq̇ = M⁻¹Jnᵀ λ
         return make_result(
             single,

@@ -75,11 +75,22 @@ class ImpactResult:
     normal_speed_post: FloatArray | float
     effective_mass: FloatArray | float
 
+    def robot(self, j: int) -> ImpactResult:
+        """Impact ``j`` of a batched result, as a single one (``v_post`` (n,), floats)."""
+        return ImpactResult(
+            v_post=frozen(self.v_post[j]),
+            **{name: float(np.asarray(getattr(self, name))[j]) for name in _SCALARS},
+        )
+
     @property
     def energy_lost(self) -> FloatArray | float:
         """Kinetic energy dissipated KE⁻ − KE⁺ ≥ 0 [J] (eq. (7))."""
         lost = np.asarray(self.ke_pre) - np.asarray(self.ke_post)
         return float(lost) if lost.ndim == 0 else frozen(lost)
+
+
+_SCALARS = ("impulse", "ke_pre", "ke_post", "normal_speed_pre", "normal_speed_post",
+            "effective_mass")
 
 
 def make_result(

@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from impactpb.impact import ImpactResult
-from impactpb.sim.hybrid import Impact
+from impactpb.sim.hybrid_outcomes import Impact
 from impactpb.sim.plant import Plant
 
 __all__ = ["Episode", "normal_row"]

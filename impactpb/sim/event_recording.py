@@ -23,7 +23,7 @@ from numpy.typing import NDArray
 from impactpb.control import Controller
 from impactpb.reference import Reference
 from impactpb.sim.contact import ContactDynamics
-from impactpb.sim.hybrid import ContactStart, Drift, Event, Impact, Release
+from impactpb.sim.hybrid_outcomes import ContactStart, Drift, Event, Impact, Release
 from impactpb.sim.kinematics import TipGap
 from impactpb.sim.perturbations import PerturbedIO
 from impactpb.sim.recorder import Recorder

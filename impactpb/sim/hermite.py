@@ -37,6 +37,7 @@ __all__ = [
     "dip_margin",
     "hermite_coefficients",
     "hermite_critical_points",
+    "hermite_has_dip",
     "hermite_lower_bound",
     "hermite_third",
 ]
@@ -107,6 +108,16 @@ def hermite_lower_bound(f0: Any, fd0: Any, f1: Any, fd1: Any, h: float) -> Any:
     """
     slope = np.maximum(-h * np.asarray(fd0), 0.0) + np.maximum(h * np.asarray(fd1), 0.0)
     return np.minimum(f0, f1) - HERMITE_H1_MAX * slope
+
+
+def hermite_has_dip(f0: float, fd0: float, f1: float, fd1: float, h: float, margin: float) -> bool:
+    """Whether the Hermite interpolant of f may come within ``margin`` inside the step."""
+    if hermite_lower_bound(f0, fd0, f1, fd1, h) > margin:
+        return False
+    return any(
+        is_min and value <= margin
+        for _, value, is_min in hermite_critical_points(f0, fd0, f1, fd1, h)
+    )
 
 
 def hermite_third(f0: Any, fd0: Any, f1: Any, fd1: Any, h: float) -> Any:

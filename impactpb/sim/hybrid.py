@@ -2,8 +2,9 @@
 
 The loop steps every robot with one kernel call, then hands the robots that may have an
 event in that step (end point inside, a Hermite dip, an unarmed or contact robot) to
-:meth:`HybridStepper.advance`, one at a time. ``advance`` integrates the step ``[t0, t0 + h]``
-of robot ``i`` until it is done:
+:meth:`HybridStepper.advance_robots`. Each of them walks through the step ``[t0, t0 + h]``
+alone until it is done; the impacts the walks reach are given to the law together, one
+batched call per round (a walk pauses at its impact until the law's result comes back):
 
 * **free flight** — the kernel's step of the remaining length;
   :func:`~.events.find_first_crossing` locates the first impact (or landing) by
@@ -27,6 +28,7 @@ Termination: each pass of the loop either finishes the step or consumes an event
 from __future__ import annotations
 
 import math
+from collections.abc import Generator
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -35,7 +37,17 @@ from numpy.typing import NDArray
 from impactpb.impact import ImpactLaw, ImpactResult
 from impactpb.sim.contact import ContactDynamics
 from impactpb.sim.events import find_first_crossing
-from impactpb.sim.hermite import hermite_critical_points, hermite_lower_bound
+from impactpb.sim.hermite import hermite_has_dip
+from impactpb.sim.hybrid_outcomes import (
+    FAILURES,
+    ContactStart,
+    Drift,
+    Event,
+    Impact,
+    ImpactRequest,
+    Outcome,
+    Release,
+)
 from impactpb.sim.kernel import RobotKernel
 from impactpb.sim.kinematics import TipGap
 from impactpb.sim.perturbations import SampledRestitutionLaw
@@ -43,64 +55,18 @@ from impactpb.sim.plant import Plant
 from impactpb.sim.roots import brent_root, grid_spacing, snap_root
 from impactpb.sim.settings import SimSettings
 
-__all__ = ["ContactStart", "Drift", "Event", "HybridStepper", "Impact", "Release"]
+__all__ = ["HybridStepper"]
 
 FloatArray = NDArray[np.float64]
 
 
-@dataclass(frozen=True)
-class Impact:
-    """An impact at ``t`` [s], configuration ``q`` [rad], velocity ``v_pre`` [rad/s] before."""
-
-    t: float
-    q: FloatArray
-    v_pre: FloatArray
-    result: ImpactResult
-    contact_after: bool
-
-
-@dataclass(frozen=True)
-class ContactStart:
-    """Sustained contact starts at ``t`` [s] (``landing``: without an impact)."""
-
-    t: float
-    q: FloatArray
-    v: FloatArray
-    landing: bool
-
-
-@dataclass(frozen=True)
-class Release:
-    """The contact releases at ``t`` [s] (the force would turn tensile)."""
-
-    t: float
-    q: FloatArray
-    v: FloatArray
-
-
-@dataclass(frozen=True)
-class Drift:
-    """|f| [m] removed by the projection after a contact step."""
-
-    drift: float
-
-
-Event = Impact | ContactStart | Release | Drift
-
-
-def _has_dip(f0: float, fd0: float, f1: float, fd1: float, h: float, margin: float) -> bool:
-    """Whether the Hermite interpolant of f may come within ``margin`` inside the step."""
-    if hermite_lower_bound(f0, fd0, f1, fd1, h) > margin:
-        return False
-    return any(
-        is_min and value <= margin
-        for _, value, is_min in hermite_critical_points(f0, fd0, f1, fd1, h)
-    )
-
-
 @dataclass
 class _Walk:
-    """Progress of one robot through one step: elapsed time, events, the current gap."""
+    """One robot through one step: elapsed time, events, the current gap, its own buffers.
+
+    ``q``, ``v``, ``tau`` (1, n) are the state and torque at the start of the sub-interval,
+    ``qo``, ``vo`` the end of its free step, ``qs``, ``vs`` the samples of the event search.
+    """
 
     t0: float
     h: float
@@ -114,9 +80,21 @@ class _Walk:
     forced: bool = False  # the chatter limit forces contact for the rest of the step
     f0: float = math.nan
     fd0: float = math.nan
+    q: FloatArray = field(init=False)
+    v: FloatArray = field(init=False)
+    tau: FloatArray = field(init=False)
+    qo: FloatArray = field(init=False)
+    vo: FloatArray = field(init=False)
+    qs: FloatArray = field(init=False)
+    vs: FloatArray = field(init=False)
+    tip: FloatArray = field(init=False)
 
     def __post_init__(self) -> None:
         self.f0, self.fd0 = self.gaps[0], self.gaps[1]
+        self.q, self.v, self.tau, self.qo, self.vo, self.qs, self.vs = np.zeros(
+            (7, 1, self.q_out.shape[0])
+        )
+        self.tip = np.zeros((1, 6))
 
     def finish(
         self, q: FloatArray, v: FloatArray, gap: tuple[float, float]
@@ -125,6 +103,9 @@ class _Walk:
         self.q_out[:] = q
         self.v_out[:] = v
         return gap
+
+
+WalkRun = Generator[ImpactRequest, ImpactResult, tuple[float, float, list[Event]]]
 
 
 class HybridStepper:
@@ -149,7 +130,6 @@ class HybridStepper:
         self, plant: Plant, settings: SimSettings, kernel: RobotKernel, batch_size: int,
         law: ImpactLaw | SampledRestitutionLaw | None = None,
     ) -> None:
-        n = int(plant.robot.n)
         self.law = plant.impact_law if law is None else law
         self.settings = settings
         self.kernel = kernel
@@ -159,29 +139,18 @@ class HybridStepper:
         self.armed = np.ones(batch_size, dtype=bool)
         self.evaluations = 0
         self.forced = 0
-        self._q, self._v = np.zeros((1, n)), np.zeros((1, n))  # start of the sub-interval
-        self._tau = np.zeros((1, n))
-        self._qo, self._vo = np.zeros((1, n)), np.zeros((1, n))  # end of the free step
-        self._qs, self._vs = np.zeros((1, n)), np.zeros((1, n))  # samples of the search
-        self._tip = np.zeros((1, 6))
 
-    def _step_into(self, length: float, q: FloatArray, v: FloatArray) -> tuple[float, float]:
+    def _step_into(
+        self, walk: _Walk, length: float, q: FloatArray, v: FloatArray
+    ) -> tuple[float, float]:
         """Free step of ``length`` [s] from the sub-interval start into ``q, v``; (f, ḟ)."""
-        self.kernel.step(self._q, self._v, self._tau, length, q, v, self._tip)
-        f, fd = self.gap.from_tips(self._tip)
+        self.kernel.step(walk.q, walk.v, walk.tau, length, q, v, walk.tip)
+        f, fd = self.gap.from_tips(walk.tip)
         return float(f[0]), float(fd[0])
 
-    def _free(self, length: float) -> tuple[float, float]:
-        """Free step of ``length`` [s] into the end buffers; ``(f [m], ḟ [m/s])`` there."""
-        return self._step_into(length, self._qo, self._vo)
-
-    def _sample(self, length: float) -> tuple[float, float]:
-        """``(f [m], ḟ [m/s])`` after a free step of ``length`` [s] (the event search)."""
-        return self._step_into(length, self._qs, self._vs)
-
-    def advance(
+    def advance_robots(
         self,
-        i: int,
+        robots: NDArray[np.intp],
         t0: float,
         h: float,
         q0: FloatArray,
@@ -189,48 +158,103 @@ class HybridStepper:
         tau: FloatArray,
         q_out: FloatArray,
         v_out: FloatArray,
-        gaps: tuple[float, float, float, float],
-        margin: float,
-    ) -> tuple[float, float, list[Event]]:
-        """Integrate robot ``i`` over ``[t0, t0 + h]`` with its events.
+        gaps: tuple[FloatArray, FloatArray, FloatArray, FloatArray],
+        margin: FloatArray,
+    ) -> dict[int, Outcome]:
+        """Integrate the robots ``robots`` over ``[t0, t0 + h]`` with their events.
+
+        Each robot walks through its step alone; the impacts the walks reach are handed to
+        the law together (one batched :meth:`ImpactLaw.apply` per round).
 
         Args:
-            i: Robot index.
+            robots: Robot indices.
             t0: Step start [s].
             h: Step length [s].
-            q0: Start positions (n,) [rad] (not modified).
-            v0: Start velocities (n,) [rad/s] (not modified).
-            tau: Torque held over the step (n,) [N·m].
-            q_out: On entry the free step of length ``h`` from ``(q0, v0)``; on exit the
-                state at ``t0 + h`` [rad].
+            q0: Start positions (B, n) [rad] (not modified).
+            v0: Start velocities (B, n) [rad/s] (not modified).
+            tau: Torque held over the step (B, n) [N·m].
+            q_out: On entry the free step of length ``h`` from ``(q0, v0)``; on exit, for
+                ``robots``, the state at ``t0 + h`` [rad].
             v_out: Same for the velocities [rad/s].
-            gaps: ``(f, ḟ)`` at the start and at the free end state [m], [m/s].
-            margin: The step's dip margin [m] (:func:`~.hermite.dip_margin`).
+            gaps: ``(f, ḟ)`` at the start and at the free end state (B,) [m], [m/s].
+            margin: The step's dip margins (B,) [m] (:func:`~.hermite.dip_margin`).
 
         Returns:
-            ``(f [m], ḟ [m/s])`` at the end of the step and the events, in time order.
+            Per robot, ``(f [m], ḟ [m/s])`` at the end of the step and its events in time
+            order, or the error (one of :data:`FAILURES`) that failed it.
         """
-        self._q[0] = q0
-        self._v[0] = v0
-        self._tau[0] = tau
-        self._qo[0] = q_out
-        self._vo[0] = v_out
-        walk = _Walk(t0, h, gaps, margin, q_out, v_out)
+        outcomes: dict[int, Outcome] = {}
+        pending: list[tuple[int, WalkRun, ImpactRequest]] = []
+        for i in robots.tolist():
+            walk = _Walk(t0, h, tuple(float(g[i]) for g in gaps),  # type: ignore[arg-type]
+                         float(margin[i]), q_out[i], v_out[i])
+            walk.q[0], walk.v[0], walk.tau[0] = q0[i], v0[i], tau[i]
+            walk.qo[0], walk.vo[0] = q_out[i], v_out[i]
+            self._resume(i, self._advance(i, walk), None, pending, outcomes)
+        while pending:
+            batch, pending = pending, []
+            for (i, run, _), result in zip(batch, self._impacts([r for *_, r in batch]),
+                                           strict=True):
+                if isinstance(result, Exception):
+                    outcomes[i] = result
+                else:
+                    self._resume(i, run, result, pending, outcomes)
+        return outcomes
+
+    @staticmethod
+    def _resume(
+        i: int, run: WalkRun, result: ImpactResult | None,
+        pending: list[tuple[int, WalkRun, ImpactRequest]], outcomes: dict[int, Outcome],
+    ) -> None:
+        """Run robot ``i``'s walk on to its next impact (then ``pending``) or its end."""
+        try:
+            request = next(run) if result is None else run.send(result)
+        except StopIteration as stop:
+            outcomes[i] = stop.value
+        except FAILURES as err:
+            outcomes[i] = err
+        else:
+            pending.append((i, run, request))
+
+    def _impacts(self, requests: list[ImpactRequest]) -> list[ImpactResult | Exception]:
+        """The law at the impact states of several robots: one batched call.
+
+        Should the batch fail, each robot's impact is applied alone, so the error fails
+        only the robots it belongs to.
+        """
+        if len(requests) > 1:
+            try:
+                result = self.law.apply(np.array([q for q, _ in requests]),
+                                        np.array([v for _, v in requests]))
+            except FAILURES:
+                pass
+            else:
+                return [result.robot(j) for j in range(len(requests))]
+        out: list[ImpactResult | Exception] = []
+        for q, v in requests:
+            try:
+                out.append(self.law.apply(q, v))
+            except FAILURES as err:
+                out.append(err)
+        return out
+
+    def _advance(self, i: int, walk: _Walk) -> WalkRun:
+        """Robot ``i``'s walk through its step; yields at each impact for the law."""
         fresh = not self.in_contact[i]
         while True:
             if self.in_contact[i]:
                 end = self._contact_part(i, walk)
             else:
-                end = self._free_part(i, walk, fresh)
+                end = yield from self._free_part(i, walk, fresh)
             fresh = False
             if end is not None:
                 return end[0], end[1], walk.events
 
     def _contact_part(self, i: int, walk: _Walk) -> tuple[float, float] | None:
         """Sustained contact from the walk's time on; ``(f, ḟ)`` when the step is done."""
-        q, v = self._q[0], self._v[0]
+        q, v = walk.q[0], walk.v[0]
         done, elapsed, gap = self._contact_step(
-            i, walk.t0 + walk.elapsed, walk.h - walk.elapsed, walk.forced, walk.events
+            i, walk, walk.t0 + walk.elapsed, walk.h - walk.elapsed, walk.forced
         )
         if not done:
             walk.elapsed += elapsed
@@ -241,7 +265,9 @@ class HybridStepper:
             return walk.finish(q, v, gap)
         return None
 
-    def _free_part(self, i: int, walk: _Walk, fresh: bool) -> tuple[float, float] | None:
+    def _free_part(
+        self, i: int, walk: _Walk, fresh: bool
+    ) -> Generator[ImpactRequest, ImpactResult, tuple[float, float] | None]:
         """Free flight from the walk's time to its first event (handled) or the step end.
 
         ``fresh``: the loop's free step of the whole length is still valid (no event yet).
@@ -249,28 +275,31 @@ class HybridStepper:
         """
         st = self.settings
         rem = walk.h - walk.elapsed
-        f1, fd1 = (walk.gaps[2], walk.gaps[3]) if fresh else self._free(rem)
+        f1, fd1 = (walk.gaps[2], walk.gaps[3]) if fresh else self._step_into(
+            walk, rem, walk.qo, walk.vo
+        )
         armed = bool(self.armed[i])
-        end = (self._qo[0], self._vo[0], (f1, fd1))
-        if armed and f1 > 0.0 and not _has_dip(walk.f0, walk.fd0, f1, fd1, rem, walk.margin):
+        end = (walk.qo[0], walk.vo[0], (f1, fd1))
+        if armed and f1 > 0.0 and not hermite_has_dip(walk.f0, walk.fd0, f1, fd1, rem, walk.margin):
             return walk.finish(*end)
         cross = find_first_crossing(
-            self._sample, rem, walk.f0, walk.fd0, f1, fd1, armed,
-            margin=walk.margin, f_arm=st.arm_height, xtol=st.event_tol,
+            lambda length: self._step_into(walk, length, walk.qs, walk.vs), rem, walk.f0,
+            walk.fd0, f1, fd1, armed, margin=walk.margin, f_arm=st.arm_height,
+            xtol=st.event_tol,
         )
         self.evaluations += cross.evaluations
         if cross.kind == "none":
             if not armed and f1 > st.arm_height:
                 self.armed[i] = True
             return walk.finish(*end)
-        q, v = self._q[0], self._v[0]
+        q, v = walk.q[0], walk.v[0]
         if cross.tau > 0.0:
-            self._sample(cross.tau)
-            q[:] = self._qs[0]
-            v[:] = self._vs[0]
+            self._step_into(walk, cross.tau, walk.qs, walk.vs)
+            q[:] = walk.qs[0]
+            v[:] = walk.vs[0]
         walk.count += 1
         limit = walk.forced or walk.count >= st.chatter_limit
-        self._event(i, walk.t0 + walk.elapsed + cross.tau, cross.kind, limit, walk.events)
+        yield from self._event(i, walk, walk.t0 + walk.elapsed + cross.tau, cross.kind, limit)
         walk.elapsed += cross.tau
         walk.forced = limit
         walk.f0, walk.fd0 = self.gap.one(q, v)
@@ -278,12 +307,14 @@ class HybridStepper:
             return walk.finish(q, v, (walk.f0, walk.fd0))
         return None
 
-    def _event(self, i: int, t_e: float, kind: str, limit: bool, events: list[Event]) -> None:
+    def _event(
+        self, i: int, walk: _Walk, t_e: float, kind: str, limit: bool
+    ) -> Generator[ImpactRequest, ImpactResult, None]:
         """Handle a located impact or landing at the sub-interval start state (in place)."""
-        q, v, tau = self._q[0], self._v[0], self._tau[0]
+        q, v, tau, events = walk.q[0], walk.v[0], walk.tau[0], walk.events
         _, fde = self.gap.one(q, v)
         if kind == "impact" and fde < 0.0:
-            result = self.law.apply(q, v)
+            result = yield q, v
             slow = bool(float(result.normal_speed_post) < self.settings.contact_speed)
             contact_after = limit
             if slow and not limit:
@@ -296,17 +327,17 @@ class HybridStepper:
             events.append(Impact(t_e, q.copy(), v.copy(), result, contact_after))
             v[:] = result.v_post
             if contact_after:
-                self._enter_contact(i, t_e, landing=False, events=events)
+                self._enter_contact(i, walk, t_e, landing=False)
             else:
                 self.armed[i] = False
             return
         # a landing (never got outside by arm_height) or a tangential touch
         if limit:
             self.forced += 1
-        self._enter_contact(i, t_e, landing=True, events=events)
+        self._enter_contact(i, walk, t_e, landing=True)
 
     def _contact_step(
-        self, i: int, t: float, rem: float, forced: bool, events: list[Event]
+        self, i: int, walk: _Walk, t: float, rem: float, forced: bool
     ) -> tuple[bool, float, tuple[float, float]]:
         """Constrained step of robot ``i`` over ``rem`` [s] from the sub-interval start.
 
@@ -315,8 +346,8 @@ class HybridStepper:
             step (the start state is then the end state); else the contact released after
             ``elapsed`` and the start state is the release state.
         """
-        q, v, tau = self._q[0], self._v[0], self._tau[0]
-        qe, ve = self._qo[0], self._vo[0]
+        q, v, tau, events = walk.q[0], walk.v[0], walk.tau[0], walk.events
+        qe, ve = walk.qo[0], walk.vo[0]
         lam0 = self.contact.step(q, v, tau, rem, qe, ve)
         if lam0 <= 0.0 and not forced:
             events.append(self.release(i, t, q, v))
@@ -353,12 +384,12 @@ class HybridStepper:
         bracket = brent_root(force, 0.0, h, lam0, lam1, 0.5 * tol)
         return snap_root(*bracket, grid_spacing(tol), limit=h)
 
-    def _enter_contact(self, i: int, t: float, landing: bool, events: list[Event]) -> None:
-        q, v = self._q[0], self._v[0]
+    def _enter_contact(self, i: int, walk: _Walk, t: float, landing: bool) -> None:
+        q, v = walk.q[0], walk.v[0]
         self.contact.project(q, v)
         self.in_contact[i] = True
         self.armed[i] = False
-        events.append(ContactStart(t, q.copy(), v.copy(), landing))
+        walk.events.append(ContactStart(t, q.copy(), v.copy(), landing))
 
     def release(self, i: int, t: float, q: FloatArray, v: FloatArray) -> Release:
         """Robot ``i`` leaves sustained contact at ``t`` [s] (free flight, unarmed)."""

@@ -31,7 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from impactpb.control import Controller
-from impactpb.errors import ImpactPBError, SimulationError
+from impactpb.errors import SimulationError
 from impactpb.reference import Reference
 from impactpb.sim.accuracy import SAMPLE_EVERY, AccuracyMonitor, inaccuracy
 from impactpb.sim.event_recording import EventRecording
@@ -60,9 +60,6 @@ __all__ = ["ProgressCallback", "simulate"]
 
 FloatArray = NDArray[np.float64]
 ProgressCallback = Callable[[float, int], None]
-
-_FAILURES = (ImpactPBError, ArithmeticError, ValueError, RuntimeError, np.linalg.LinAlgError)
-
 
 def simulate(
     plant: Plant,
@@ -318,23 +315,21 @@ class _Run:
         Every robot took the step from ``t0`` (``h`` [s], torque ``tau``) into ``state[1]``:
         end gaps ``f1``, ``fd1``, ``third``, dip ``margin``.
         """
-        st = self.stepper
         (q, v), (q1, v1) = self.state
-        need &= self.failures.alive
-        for i in np.flatnonzero(need):
-            self.event_steps += 1
-            gaps = (float(self.f[i]), float(self.fd[i]), float(f1[i]), float(fd1[i]))
-            try:
-                f1[i], fd1[i], events = st.advance(
-                    int(i), t0, h, q[i], v[i], tau[i], q1[i], v1[i], gaps,
-                    float(margin[i]),
-                )
-            except _FAILURES as err:
-                self._fail(int(i), t0, f"{type(err).__name__}: {err}")
+        robots = np.flatnonzero(need & self.failures.alive)
+        self.event_steps += robots.size
+        outcomes = self.stepper.advance_robots(
+            robots, t0, h, q, v, tau, q1, v1, (self.f, self.fd, f1, fd1), margin
+        )
+        for i in robots.tolist():
+            outcome = outcomes[i]
+            if isinstance(outcome, Exception):
+                self._fail(i, t0, f"{type(outcome).__name__}: {outcome}")
                 continue
+            f1[i], fd1[i], events = outcome
             if events:
                 third[i] = np.nan  # the step's end values are not one smooth path
-            self.events.record(int(i), events)
+            self.events.record(i, events)
             # the event path replaced this robot's end state: fold its speeds into the
             # bound (a NaN on either side stays NaN)
             vi = float(np.max(np.abs(v1[i])))

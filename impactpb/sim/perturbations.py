@@ -157,11 +157,11 @@ class SampledRestitutionLaw:
         return 0.5 * (self.low + self.high)
 
     def apply(self, q: ArrayLike, v_pre: ArrayLike) -> ImpactResult:
-        """:meth:`ImpactLaw.apply` at ``q`` with a freshly drawn e (unilateral, eq. (6))."""
-        e = float(self.rng.uniform(self.low, self.high))
-        self.draws.append(e)
-        b = self.base
-        return ImpactLaw(b.robot, b.surface, e, b.contact_tol).apply(q, v_pre)
+        """:meth:`ImpactLaw.apply` at ``q`` (n,) or (B, n), a freshly drawn e per impact."""
+        single = np.ndim(q) == 1
+        e = self.rng.uniform(self.low, self.high, 1 if single else np.shape(q)[0])
+        self.draws.extend(e.tolist())
+        return self.base.apply(q, v_pre, restitution=e[0] if single else e)
 
 
 class PerturbedIO:

@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from impactpb.sim.hybrid import Impact
+from impactpb.sim.hybrid_outcomes import Impact
 from impactpb.sim.trajectory import IMPACT_SCALARS, IMPACT_VECTORS, ROW_TICK, Trajectory
 
 __all__ = ["Recorder"]

@@ -1,0 +1,92 @@
+"""How much of the B = 1024 batch ratio is the event path: a lower bound of the Python tick.
+
+Cases (b) and (b′) of :mod:`bench_sim` (the paper arm, B = 1024 robots, 1.2 s) are timed
+twice each, interleaved with the batched ``pin.abaInParallel`` floor, by the estimator of
+:mod:`timing`:
+
+- as they run;
+- with the event path skipped: every robot keeps the end of its free step, so the tips go
+  through the wall and no impact is applied. The physics of that run is wrong; its time is
+  what the tick loop costs when the event path costs nothing, a lower bound of any event
+  path (Python or compiled) behind the same tick loop.
+
+Usage::
+
+    python benchmarks/batch_event_bound.py            # 5 rounds
+    python benchmarks/batch_event_bound.py --rounds 8
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Iterator
+from contextlib import contextmanager
+from typing import Any
+
+import bench_sim as bs
+from timing import Job, interleave
+
+import impactpb.sim.loop as loop
+
+BATCH = 1024
+DURATION_S = 1.2
+WARMUP_S = 0.2
+
+
+@contextmanager
+def event_path_skipped() -> Iterator[None]:
+    """Within the block the tick loop takes the end of every free step as the new state."""
+    original = loop._Run._events
+
+    def skip(self: Any, t0: float, h: float, tau: Any, f1: Any, fd1: Any, third: Any,
+             margin: Any, need: Any) -> None:
+        self.f, self.fd, self.third = f1, fd1, third
+        self.state.reverse()
+        self.read_only.reverse()
+
+    loop._Run._events = skip  # type: ignore[method-assign]
+    try:
+        yield
+    finally:
+        loop._Run._events = original  # type: ignore[method-assign]
+
+
+class SkippedJob:
+    """A :class:`bench_sim.OursJob` run with the event path skipped."""
+
+    def __init__(self, job: bs.OursJob) -> None:
+        self.job = job
+
+    def __call__(self) -> list[list[float]]:
+        with event_path_skipped():
+            return self.job()
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--rounds", type=int, default=5, help="interleaved rounds")
+    rounds = parser.parse_args().rounds
+    api = bs.load_api()
+    threads = bs.aba_floor.default_threads()
+    jobs: dict[str, Job] = dict(bs.floor_jobs("2link", BATCH, (5, 2)))
+    ours: dict[str, bs.OursJob] = {}
+    for name, shipped in (("(b)", False), ("(b′)", True)):
+        case = bs.paper_case(api, "pd", BATCH, None, shipped=shipped)
+        ours[name] = bs.OursJob(case, DURATION_S, WARMUP_S)
+        jobs[name] = ours[name]
+        jobs[f"{name} no event path"] = SkippedJob(ours[name])
+    samples = interleave(jobs, rounds)
+    floor = 4 * min(samples[f"par_{th}"].best() for th in {1, threads}) / BATCH * 1e6
+    steps = int(round(DURATION_S * 1000))
+    print(f"floor (4 × abaInParallel / B, best of 1 and {threads} threads): "
+          f"{floor:.3f} µs per robot-step; {rounds} rounds\n")
+    print("| case | µs / robot-step | ratio to floor | median-run ratio |")
+    print("|---|---|---|---|")
+    for name in ("(b)", "(b) no event path", "(b′)", "(b′) no event path"):
+        s = samples[name].summary(1e6 / steps / BATCH)
+        print(f"| {name} | {s['value']:.3f} | {s['value'] / floor:.2f} | "
+              f"{s['run_median'] / floor:.2f} |")
+
+
+if __name__ == "__main__":
+    main()
