@@ -10,6 +10,8 @@ twice each, interleaved with the batched ``pin.abaInParallel`` floor, by the est
   what the tick loop costs when the event path costs nothing, a lower bound of any event
   path (Python or compiled) behind the same tick loop.
 
+The last column is the wall time the run spent in the event path, per impact (best run).
+
 Usage::
 
     python benchmarks/batch_event_bound.py            # 5 rounds
@@ -19,6 +21,7 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any
@@ -51,6 +54,32 @@ def event_path_skipped() -> Iterator[None]:
         loop._Run._events = original  # type: ignore[method-assign]
 
 
+class EventTimedJob:
+    """A :class:`bench_sim.OursJob` whose runs also record the wall time spent in the event
+    path (``loop._Run._events``) [s]."""
+
+    def __init__(self, job: bs.OursJob) -> None:
+        self.job = job
+        self.event_times: list[float] = []
+
+    def __call__(self) -> list[list[float]]:
+        original = loop._Run._events
+        spent = [0.0]
+
+        def timed(run: Any, *args: Any) -> None:
+            t0 = time.perf_counter()
+            original(run, *args)
+            spent[0] += time.perf_counter() - t0
+
+        loop._Run._events = timed  # type: ignore[method-assign]
+        try:
+            out = self.job()
+        finally:
+            loop._Run._events = original  # type: ignore[method-assign]
+        self.event_times.append(spent[0])
+        return out
+
+
 class SkippedJob:
     """A :class:`bench_sim.OursJob` run with the event path skipped."""
 
@@ -69,23 +98,27 @@ def main() -> None:
     api = bs.load_api()
     threads = bs.aba_floor.default_threads()
     jobs: dict[str, Job] = dict(bs.floor_jobs("2link", BATCH, (5, 2)))
-    ours: dict[str, bs.OursJob] = {}
+    ours: dict[str, EventTimedJob] = {}
     for name, shipped in (("(b)", False), ("(b′)", True)):
         case = bs.paper_case(api, "pd", BATCH, None, shipped=shipped)
-        ours[name] = bs.OursJob(case, DURATION_S, WARMUP_S)
+        ours[name] = EventTimedJob(bs.OursJob(case, DURATION_S, WARMUP_S))
         jobs[name] = ours[name]
-        jobs[f"{name} no event path"] = SkippedJob(ours[name])
+        jobs[f"{name} no event path"] = SkippedJob(bs.OursJob(case, DURATION_S, WARMUP_S))
     samples = interleave(jobs, rounds)
     floor = 4 * min(samples[f"par_{th}"].best() for th in {1, threads}) / BATCH * 1e6
     steps = int(round(DURATION_S * 1000))
     print(f"floor (4 × abaInParallel / B, best of 1 and {threads} threads): "
           f"{floor:.3f} µs per robot-step; {rounds} rounds\n")
-    print("| case | µs / robot-step | ratio to floor | median-run ratio |")
-    print("|---|---|---|---|")
-    for name in ("(b)", "(b) no event path", "(b′)", "(b′) no event path"):
-        s = samples[name].summary(1e6 / steps / BATCH)
-        print(f"| {name} | {s['value']:.3f} | {s['value'] / floor:.2f} | "
-              f"{s['run_median'] / floor:.2f} |")
+    print("| case | µs / robot-step | ratio to floor | median-run ratio | event path µs/impact |")
+    print("|---|---|---|---|---|")
+    for name in ("(b)", "(b′)"):
+        full, bare = (samples[k].summary(1e6 / steps / BATCH)
+                      for k in (name, f"{name} no event path"))
+        impacts = bs.count_impacts(ours[name].job.traj)
+        per_impact = min(ours[name].event_times) / impacts * 1e6 if impacts else None
+        for label, s, extra in ((name, full, per_impact), (f"{name} no event path", bare, None)):
+            print(f"| {label} | {s['value']:.3f} | {s['value'] / floor:.2f} | "
+                  f"{s['run_median'] / floor:.2f} | {'' if extra is None else f'{extra:.0f}'} |")
 
 
 if __name__ == "__main__":
