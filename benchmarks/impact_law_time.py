@@ -1,7 +1,8 @@
 """Time of one impact of the impact law (eq. (6)) on the simulator's path: ``ImpactLaw.apply``.
 
-The simulator applies the law to one robot at every located impact, so its cost per call
-at B = 1 is what an impact pays. Arms: the paper's 2-link arm at its wall and the Panda of
+The simulator applies the law to the impacts of one step together: one state in a single
+run, one per robot that hit in that step in a batch. The cost per impact is timed for 1,
+10 and 100 states in one call. Arms: the paper's 2-link arm at its wall and the Panda of
 example-robot-data at a table, each at a fixed configuration (``check_contact=False``: the
 tip need not be on the plane for the timing).
 
@@ -28,6 +29,9 @@ def per_call_us(law: ImpactLaw, q: np.ndarray, v: np.ndarray, number: int = 3000
     return min(runs) / number * 1e6
 
 
+BATCHES = (1, 10, 100)  # states per call
+
+
 def main() -> None:
     arms = {
         "2link": (ipb.Robot.from_urdf(paper.URDF_2LINK, tip_frame=paper.TIP_FRAME,
@@ -39,8 +43,13 @@ def main() -> None:
     }
     for name, (robot, q, plane) in arms.items():
         law = ImpactLaw(robot, plane, paper.RESTITUTION)
-        us = per_call_us(law, q, np.ones(robot.n))
-        print(f"{name} (n = {robot.n}): ImpactLaw.apply {us:.1f} µs")
+        times = []
+        for b in BATCHES:
+            qb = q if b == 1 else np.tile(q, (b, 1))
+            vb = np.ones(qb.shape)
+            times.append(per_call_us(law, qb, vb, number=max(30, 3000 // b)) / b)
+        print(f"{name} (n = {robot.n}): ImpactLaw.apply, µs per impact, "
+              + ", ".join(f"{t:.1f} ({b} per call)" for t, b in zip(times, BATCHES, strict=True)))
 
 
 if __name__ == "__main__":
