@@ -309,6 +309,7 @@ def test_sampled_restitution_draws_one_e_per_impact_of_a_batch() -> None:
     vb = rng.normal(size=(3, 2))
     with pytest.raises(ipb.ImpactError):  # the law still checks the contact
         law.apply(qb, vb)
+    assert law.draws == []  # the failed call applied no impact
     law = SampledRestitutionLaw(base, 0.3, 0.7, np.random.default_rng(11))
     q_wall = np.array([b.reference.q_impact] * 3)
     batch = law.apply(q_wall, vb)

@@ -47,7 +47,7 @@ def native_refusal(
 
     Of the plant's perturbations, a restitution drawn per impact leaves the ticks as they
     are (the event path, in Python, applies its law); a delay, noise or Coulomb friction
-    only the Python tick applies; a torque limit alone (``saturation_only``) the ticks apply
+    only the Python tick applies (``distorts_io``); a torque limit alone the ticks apply
     with the controller's own ``torque_limit``: the tighter of the two, as the two clips in
     turn.
     """
@@ -57,7 +57,7 @@ def native_refusal(
     if settings.substeps != 1:
         return "sim.substeps > 1"
     pert = plant.perturbations
-    if pert is not None and pert.io_active and not pert.saturation_only:
+    if pert is not None and pert.distorts_io:
         return "the plant's measurement delay, noise or Coulomb friction"
     if reference is None:
         return "no reference"

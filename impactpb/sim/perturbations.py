@@ -104,16 +104,15 @@ class PlantPerturbations:
         number(self.coulomb_speed, "plant.friction.coulomb_speed", positive=True, unit=" [rad/s]")
 
     @property
-    def io_active(self) -> bool:
-        """Whether the loop must change what it measures or applies (not the law alone)."""
-        return (self.torque_limit is not None or self.delay > 0 or self.noise_q > 0.0
-                or self.noise_v > 0.0 or self.coulomb is not None)
+    def distorts_io(self) -> bool:
+        """Whether the measurements are delayed or noisy, or Coulomb friction acts."""
+        return (self.delay > 0 or self.noise_q > 0.0 or self.noise_v > 0.0
+                or self.coulomb is not None)
 
     @property
-    def saturation_only(self) -> bool:
-        """Whether the loop's one change is the torque limit (measurements exact, no friction)."""
-        return (self.torque_limit is not None and self.delay == 0 and self.noise_q == 0.0
-                and self.noise_v == 0.0 and self.coulomb is None)
+    def io_active(self) -> bool:
+        """Whether the loop must change what it measures or applies (not the law alone)."""
+        return self.torque_limit is not None or self.distorts_io
 
     @property
     def active(self) -> bool:
@@ -143,7 +142,8 @@ class SampledRestitutionLaw:
         rng: The run's random generator.
 
     Attributes:
-        draws: The restitutions drawn so far, in impact order [-].
+        draws: The restitutions of the impacts applied so far, in order [-] (a call that
+            raised drew its e but applied none).
     """
 
     def __init__(self, law: ImpactLaw, low: float, high: float,
@@ -160,8 +160,9 @@ class SampledRestitutionLaw:
         """:meth:`ImpactLaw.apply` at ``q`` (n,) or (B, n), a freshly drawn e per impact."""
         single = np.ndim(q) == 1
         e = self.rng.uniform(self.low, self.high, 1 if single else np.shape(q)[0])
-        self.draws.extend(e.tolist())
-        return self.base.apply(q, v_pre, restitution=e[0] if single else e)
+        result = self.base.apply(q, v_pre, restitution=e[0] if single else e)
+        self.draws.extend(e.tolist())  # only impacts applied (a failed call is retried)
+        return result
 
 
 class PerturbedIO:
