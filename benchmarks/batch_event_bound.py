@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import argparse
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import Any
 
@@ -37,45 +37,45 @@ WARMUP_S = 0.2
 
 
 @contextmanager
-def event_path_skipped() -> Iterator[None]:
-    """Within the block the tick loop takes the end of every free step as the new state."""
+def events_replaced(replacement: Callable[..., None]) -> Iterator[None]:
+    """Within the block the tick loop's event path (``loop._Run._events``) is ``replacement``,
+    called as ``replacement(original, run, *args)``."""
     original = loop._Run._events
-
-    def skip(self: Any, t0: float, h: float, tau: Any, f1: Any, fd1: Any, third: Any,
-             margin: Any, need: Any) -> None:
-        self.f, self.fd, self.third = f1, fd1, third
-        self.state.reverse()
-        self.read_only.reverse()
-
-    loop._Run._events = skip  # type: ignore[method-assign]
+    loop._Run._events = (  # type: ignore[method-assign]
+        lambda run, *args: replacement(original, run, *args)
+    )
     try:
         yield
     finally:
         loop._Run._events = original  # type: ignore[method-assign]
 
 
+def _skip(original: Any, run: Any, t0: float, h: float, tau: Any, f1: Any, fd1: Any,
+          third: Any, margin: Any, need: Any) -> None:
+    """No event path: every robot keeps the end of its free step."""
+    run.f, run.fd, run.third = f1, fd1, third
+    run.state.reverse()
+    run.read_only.reverse()
+
+
 class EventTimedJob:
     """A :class:`bench_sim.OursJob` whose runs also record the wall time spent in the event
-    path (``loop._Run._events``) [s]."""
+    path [s]."""
 
     def __init__(self, job: bs.OursJob) -> None:
         self.job = job
         self.event_times: list[float] = []
 
     def __call__(self) -> list[list[float]]:
-        original = loop._Run._events
         spent = [0.0]
 
-        def timed(run: Any, *args: Any) -> None:
+        def timed(original: Any, run: Any, *args: Any) -> None:
             t0 = time.perf_counter()
             original(run, *args)
             spent[0] += time.perf_counter() - t0
 
-        loop._Run._events = timed  # type: ignore[method-assign]
-        try:
+        with events_replaced(timed):
             out = self.job()
-        finally:
-            loop._Run._events = original  # type: ignore[method-assign]
         self.event_times.append(spent[0])
         return out
 
@@ -87,7 +87,7 @@ class SkippedJob:
         self.job = job
 
     def __call__(self) -> list[list[float]]:
-        with event_path_skipped():
+        with events_replaced(_skip):
             return self.job()
 
 
@@ -105,13 +105,14 @@ def main() -> None:
         jobs[name] = ours[name]
         jobs[f"{name} no event path"] = SkippedJob(bs.OursJob(case, DURATION_S, WARMUP_S))
     samples = interleave(jobs, rounds)
-    floor = 4 * min(samples[f"par_{th}"].best() for th in {1, threads}) / BATCH * 1e6
-    steps = int(round(DURATION_S * 1000))
+    floor = (bs.aba_floor.ABA_PER_RK4_STEP * 1e6 / BATCH
+             * min(samples[f"par_{th}"].best() for th in {1, threads}))
     print(f"floor (4 × abaInParallel / B, best of 1 and {threads} threads): "
           f"{floor:.3f} µs per robot-step; {rounds} rounds\n")
     print("| case | µs / robot-step | ratio to floor | median-run ratio | event path µs/impact |")
     print("|---|---|---|---|---|")
     for name in ("(b)", "(b′)"):
+        steps = ours[name].job.steps  # steps of one run
         full, bare = (samples[k].summary(1e6 / steps / BATCH)
                       for k in (name, f"{name} no event path"))
         impacts = bs.count_impacts(ours[name].job.traj)
