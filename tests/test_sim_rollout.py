@@ -89,6 +89,21 @@ def kernel_calls(monkeypatch: pytest.MonkeyPatch) -> list[tuple[int, int]]:
     return calls
 
 
+def _native_then_python(
+    b: BuiltExperiment, kernel_calls: list[tuple[int, int]], ticks: int, **changes: Any
+) -> tuple[Trajectory, Trajectory]:
+    """Run ``b`` with the native ticks (at least ``ticks`` of them compiled), then in the
+    Python loop (none compiled); assert they are the same run; return both."""
+    fast, controller, seen_fast = _run(b, True, **changes)
+    memory = np.array(getattr(controller, "memory", np.zeros(1)))
+    assert sum(e - k for k, e in kernel_calls) > ticks
+    kernel_calls.clear()
+    slow, controller, seen_slow = _run(b, False, **changes)
+    assert not kernel_calls
+    _assert_same_run(fast, slow, (seen_fast, seen_slow), memory, controller)
+    return fast, slow
+
+
 @pytest.mark.parametrize("name", ["paper_2link_pd", "paper_2link"])
 def test_native_ticks_reproduce_the_python_loop(
     name: str, kernel_calls: list[tuple[int, int]]
@@ -140,16 +155,10 @@ def test_native_ticks_saturate_the_torque_as_the_python_loop(
     limit = np.array([3.0, 2.5])
     b = ipb.load_experiment(name, overrides=["sim.duration=5",
                                              "controller.torque_limit=[3.0, 2.5]"]).build()
-    fast, controller, seen_fast = _run(b, True)
-    memory = np.array(getattr(controller, "memory", np.zeros(1)))
-    assert sum(e - k for k, e in kernel_calls) > 4000
-    kernel_calls.clear()
-    slow, controller, seen_slow = _run(b, False)
-    assert not kernel_calls
+    fast, slow = _native_then_python(b, kernel_calls, 4000)
     tau = np.abs(np.asarray(fast.tau))
     assert np.all(tau <= limit) and np.all(np.isclose(tau, limit).sum(axis=0) > 50)
     assert int(fast.impact_count) == int(slow.impact_count) >= 3
-    _assert_same_run(fast, slow, (seen_fast, seen_slow), memory, controller)
 
 
 def test_native_ticks_with_log_every_and_a_batch_of_one() -> None:
@@ -172,14 +181,8 @@ def test_native_ticks_reproduce_the_python_loop_in_a_batch(
     counts as the Python loop; and each robot's run is its run alone."""
     b = _built(name, 3.0)
     spread = _spread(b, 12)
-    fast, controller, seen_fast = _run(b, True, initial=spread, threads=threads)
-    memory = np.array(getattr(controller, "memory", np.zeros(1)))
-    assert sum(e - k for k, e in kernel_calls) > 1000
-    kernel_calls.clear()
-    slow, controller, seen_slow = _run(b, False, initial=spread, threads=threads)
-    assert not kernel_calls
+    fast, slow = _native_then_python(b, kernel_calls, 1000, initial=spread, threads=threads)
     assert int(np.sum(fast.impact_count)) == int(np.sum(slow.impact_count)) >= 24
-    _assert_same_run(fast, slow, (seen_fast, seen_slow), memory, controller)
     alone = InitialState(spread.q[5], spread.v[5])
     one = _run(b, True, initial=alone)[0]
     for field in ("q", "v", "tau", "impact_t"):
@@ -230,14 +233,8 @@ def test_native_ticks_on_a_sphere_reproduce_the_python_loop(
 ) -> None:
     b = _built(name)
     plant = Plant(b.plant.robot, BALL, b.plant.restitution)
-    fast, controller, seen_fast = _run(b, True, plant=plant)
-    memory = np.array(getattr(controller, "memory", np.zeros(1)))
-    assert kernel_calls and sum(e - k for k, e in kernel_calls) > 4000
-    kernel_calls.clear()
-    slow, controller, seen_slow = _run(b, False, plant=plant)
-    assert not kernel_calls
+    fast, slow = _native_then_python(b, kernel_calls, 4000, plant=plant)
     assert int(fast.impact_count) == int(slow.impact_count) >= 3
-    _assert_same_run(fast, slow, (seen_fast, seen_slow), memory, controller)
 
 
 def test_native_ticks_on_the_shipped_sphere_in_a_batch(
@@ -246,12 +243,8 @@ def test_native_ticks_on_the_shipped_sphere_in_a_batch(
     """The Panda striking its sphere (n = 7, 5 kHz), four robots on two threads."""
     b = _built("panda_strike_sphere", 1.2)
     spread = _spread(b, 4, seed=2)
-    fast, controller, seen_fast = _run(b, True, initial=spread, threads=2)
-    memory = np.array(controller.memory)
-    assert sum(e - k for k, e in kernel_calls) > 4000
-    slow, controller, seen_slow = _run(b, False, initial=spread, threads=2)
+    fast, slow = _native_then_python(b, kernel_calls, 4000, initial=spread, threads=2)
     assert int(np.sum(fast.impact_count)) == int(np.sum(slow.impact_count)) >= 4
-    _assert_same_run(fast, slow, (seen_fast, seen_slow), memory, controller)
 
 
 def test_ineligible_runs_use_the_python_loop_and_say_why(
