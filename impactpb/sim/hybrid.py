@@ -293,13 +293,15 @@ class HybridStepper:
                 self.armed[i] = True
             return walk.finish(*end)
         q, v = walk.q[0], walk.v[0]
+        fd_e = walk.fd0  # ḟ at the located state
         if cross.tau > 0.0:
-            self._step_into(walk, cross.tau, walk.qs, walk.vs)
+            _, fd_e = self._step_into(walk, cross.tau, walk.qs, walk.vs)
             q[:] = walk.qs[0]
             v[:] = walk.vs[0]
         walk.count += 1
         limit = walk.forced or walk.count >= st.chatter_limit
-        yield from self._event(i, walk, walk.t0 + walk.elapsed + cross.tau, cross.kind, limit)
+        yield from self._event(i, walk, walk.t0 + walk.elapsed + cross.tau, cross.kind, fd_e,
+                               limit)
         walk.elapsed += cross.tau
         walk.forced = limit
         walk.f0, walk.fd0 = self.gap.one(q, v)
@@ -308,12 +310,11 @@ class HybridStepper:
         return None
 
     def _event(
-        self, i: int, walk: _Walk, t_e: float, kind: str, limit: bool
+        self, i: int, walk: _Walk, t_e: float, kind: str, fd_e: float, limit: bool
     ) -> Generator[ImpactRequest, ImpactResult, None]:
-        """Handle a located impact or landing at the sub-interval start state (in place)."""
+        """Handle a located impact or landing (``ḟ = fd_e`` [m/s]) at the sub-interval start."""
         q, v, tau, events = walk.q[0], walk.v[0], walk.tau[0], walk.events
-        _, fde = self.gap.one(q, v)
-        if kind == "impact" and fde < 0.0:
+        if kind == "impact" and fd_e < 0.0:
             result = yield q, v
             slow = bool(float(result.normal_speed_post) < self.settings.contact_speed)
             contact_after = limit
