@@ -326,6 +326,60 @@ def test_check_lists_what_the_urdf_carries_but_is_ignored(tmp_path: Path) -> Non
     assert "ignored:" not in out
 
 
+def test_check_gives_a_prismatic_joint_its_own_units(tmp_path: Path) -> None:
+    """A mixed arm: the prismatic lift's quantities print in m, m/s, N, N·s/m, kg."""
+    (tmp_path / "arm.urdf").write_text((DATA.parent / "prismatic_lift_arm.urdf").read_text())
+    raw = {
+        "robot": {"urdf": "arm.urdf", "tip_frame": "tip", "gravity": [0.0, 0.0, -9.81]},
+        "surface": {"type": "plane", "point": [0.0, 0.0, -0.1], "normal": [0.0, 0.0, 1.0]},
+        "impact": {"restitution": 0.3},
+        "reference": {"type": "cubic", "period": 0.8, "overrun": 0.2,
+                      "impact_point": [0.18, 0.0, -0.1], "impact_velocity": [0.0, 0.0, -0.2],
+                      "q_seed": [0.0, 0.3]},
+        "controller": {"type": "pd", "kv": [100.0, 1.0], "kp": [1000.0, 10.0]},
+        "initial": {"dq": [0.01, 0.02], "ddq": [0.0, 0.0]},
+        "sim": {"duration": 1.0},
+    }
+    path = tmp_path / "arm.yaml"
+    path.write_text(yaml.safe_dump(raw, sort_keys=False))
+    code, out, err = run_cli(["check", str(path)])
+    assert code == 0, err
+    lines = out.splitlines()
+    assert "joints: damping D = [1, 0] N·m·s/rad (lift: N·s/m), armature [0, 0] kg·m^2 " \
+        "(lift: kg)" in lines
+    assert "limits (URDF, yourdfpy): velocity [2, 10] rad/s (lift: m/s), effort [100, 20] " \
+        "N·m (lift: N)" in lines
+    assert "ignored: lift friction 3.0 N (Coulomb friction is not modelled)" in lines
+    assert any(line.startswith("controller: pd, kv = [100.0, 1.0] N·m·s/rad (lift: N·s/m), "
+                               "kp = [1000.0, 10.0] N·m/rad (lift: N/m)") for line in lines)
+    for prefix in ("initial: q(0) = ", "  q_r'(Td) = ", "  impact point "):
+        line = next(line for line in lines if line.startswith(prefix))
+        assert "(lift: m" in line, line
+
+
+def test_joint_units_of_revolute_prismatic_and_mixed_arms() -> None:
+    from types import SimpleNamespace
+
+    from impactpb.cli.check import joint_units
+
+    class _Joint:
+        def __init__(self, shortname: str) -> None:
+            self._name = shortname
+
+        def shortname(self) -> str:
+            return self._name
+
+    def arm(*kinds: str) -> Any:
+        joints = [_Joint("JointModelUniverse")] + [_Joint(k) for k in kinds]
+        return SimpleNamespace(model=SimpleNamespace(joints=joints), n=len(kinds),
+                               joint_names=[f"j{i}" for i in range(1, len(kinds) + 1)])
+
+    assert joint_units(arm("JointModelRZ", "JointModelRevoluteUnaligned"))("rad", "m") == "rad"
+    assert joint_units(arm("JointModelPZ", "JointModelPrismaticUnaligned"))("rad", "m") == "m"
+    assert joint_units(arm("JointModelRY", "JointModelPX", "JointModelPY"))("rad", "m") \
+        == "rad (j2, j3: m)"
+
+
 def test_run_writes_the_outputs(tmp_path: Path) -> None:
     out_dir = tmp_path / "run"
     code, out, err = run_cli(["run", str(VALID), "--out", str(out_dir), "--no-figures",

@@ -10,6 +10,7 @@ own gains violate (35) on joint 2).
 from __future__ import annotations
 
 import argparse
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -33,6 +34,37 @@ def format_vector(values: Any, digits: int = 4) -> str:
     return "[" + ", ".join(f"{x:.{digits}g}" for x in a) + "]"
 
 
+def _is_prismatic(robot: Robot, joint_id: int) -> bool:
+    """Whether joint ``joint_id`` (1-based, the model's) is prismatic: its units are m, m/s, N.
+
+    JointModelPX/PY/PZ/PrismaticUnaligned (planar and free joints are rejected at load).
+    """
+    return bool(robot.model.joints[joint_id].shortname().startswith("JointModelP"))
+
+
+def joint_units(robot: Robot) -> Callable[[str, str], str]:
+    """``unit(revolute, prismatic)``: the unit string of a joint-space vector of ``robot``.
+
+    The revolute unit (``rad``) on an arm of revolute joints, the prismatic one (``m``) on an
+    arm of prismatic joints; on a mixed arm the revolute unit followed by the prismatic
+    joints and theirs, e.g. ``rad (lift: m)``.
+    """
+    names = [name for j, name in enumerate(robot.joint_names, 1) if _is_prismatic(robot, j)]
+
+    def unit(revolute: str, prismatic: str) -> str:
+        if not names:
+            return revolute
+        if len(names) == robot.n:
+            return prismatic
+        return f"{revolute} ({', '.join(names)}: {prismatic})"
+
+    return unit
+
+
+def _revolute_units(revolute: str, prismatic: str) -> str:
+    return revolute
+
+
 def _describe_surface(spec: dict[str, Any]) -> str:
     """One line for a surface's ``describe()`` spec, composites spelled out."""
     kind = spec.get("type")
@@ -45,16 +77,22 @@ def _describe_surface(spec: dict[str, Any]) -> str:
     return f"{kind} ({fields})"
 
 
-def _describe_controller(c: dict[str, Any]) -> str:
-    """One line for a controller config (its ``model_dump()``), gains with units."""
+def _describe_controller(
+    c: dict[str, Any], unit: Callable[[str, str], str] = _revolute_units
+) -> str:
+    """One line for a controller config (its ``model_dump()``), gains in ``unit``s.
+
+    ``unit`` is the arm's :func:`joint_units` (default: every joint revolute).
+    """
     kind = c.get("type")
     if kind == "none":
         return "none (tau = 0)"
     if c.get("kv") is None:
         return f"{kind}, gains derived from the arm"
-    text = f"{kind}, kv = {c['kv']} N·m·s/rad, kp = {c['kp']} N·m/rad"
+    damping = unit("N·m·s/rad", "N·s/m")
+    text = f"{kind}, kv = {c['kv']} {damping}, kp = {c['kp']} {unit('N·m/rad', 'N/m')}"
     if kind == "repetitive":
-        text += f", alpha = {c['alpha']:g} 1/s, beta = {c['beta']} N·m·s/rad"
+        text += f", alpha = {c['alpha']:g} 1/s, beta = {c['beta']} {damping}"
     return text + _describe_learning(c)
 
 
@@ -91,7 +129,8 @@ def _print_gains(built: BuiltExperiment) -> ControllerGains | None:
               f"{d.omega_wanted:.4g}, sampled-data cap {d.omega_cap:.4g})"
               + ("" if d.scale == 1.0 else f", inertias scaled by {d.scale:.3g} (coupled PD)")
               + ("" if g.alpha is None else f", alpha = {g.alpha:.4g} 1/s"))
-    print("  joint: R_jj min..max, m = min 1/(R^-1)_jj [kg·m^2], kv, kp, beta | margins "
+    mass_unit = joint_units(built.robot)("kg·m^2", "kg")
+    print(f"  joint: R_jj min..max, m = min 1/(R^-1)_jj [{mass_unit}], kv, kp, beta | margins "
           "(bound/value): "
           f"PD Kv·h/m, PD Kp·h/(Kv+d), V(21), Kv-aR, (35) beta<Kv+d, (35) beta·a<Kp | nyq, learn "
           f"(coupled: PD {mg.coupled:.3g}, Kv-aR {mg.vdot_coupled:.3g})")
@@ -150,16 +189,19 @@ def _print_limits(built: BuiltExperiment) -> None:
     The peak is over ``0 ≤ s ≤ Td``, so it includes ``q̇_r(0) = Φ̂ q̇_r(Td)`` (12).
     """
     robot, ref = built.robot, built.reference
+    unit = joint_units(robot)
+    speed = unit("rad/s", "m/s")
     limits = robot.urdf_limits()  # yourdfpy, cross-checked against the model
-    print(f"limits (URDF, {limits.source}): velocity {format_vector(limits.velocity)} rad/s, "
-          f"effort {format_vector(limits.effort)} N·m")
+    print(f"limits (URDF, {limits.source}): velocity {format_vector(limits.velocity)} {speed}, "
+          f"effort {format_vector(limits.effort)} {unit('N·m', 'N')}")
     if ref is None:
         return
     v_r = np.asarray(ref.evaluate(np.linspace(0.0, float(ref.period), 401))[1])
     peak = np.abs(v_r).max(axis=0)
-    over = [f"{name} {p:.3g} > {lim:g} rad/s" for name, p, lim
-            in zip(robot.joint_names, peak, robot.velocity_limits) if p > lim]
-    print(f"  reference peak |q_r'| {format_vector(peak)} rad/s"
+    over = [f"{name} {p:.3g} > {lim:g} {'m/s' if _is_prismatic(robot, j) else 'rad/s'}"
+            for j, (name, p, lim) in enumerate(zip(robot.joint_names, peak,
+                                                   robot.velocity_limits), 1) if p > lim]
+    print(f"  reference peak |q_r'| {format_vector(peak)} {speed}"
           + (f"; warning: above the velocity limit: {', '.join(over)}" if over else
              ": within the velocity limits"))
 
@@ -169,9 +211,7 @@ def _ignored_dynamics(robot: Any) -> list[str]:
     lines = []
     for joint_id, (name, value) in enumerate(zip(robot.joint_names, robot.urdf_friction), 1):
         if value != 0.0:
-            # JointModelPX/PY/PZ/PrismaticUnaligned (planar joints are rejected at load)
-            prismatic = robot.model.joints[joint_id].shortname().startswith("JointModelP")
-            unit = "N" if prismatic else "N·m"
+            unit = "N" if _is_prismatic(robot, joint_id) else "N·m"
             lines.append(f"ignored: {name} friction {float(value)} {unit} "
                          "(Coulomb friction is not modelled)")
     return lines
@@ -181,8 +221,9 @@ def _print_robot(robot: Robot) -> None:
     """The robot, its joint dynamics and what of its description is ignored."""
     print(f"robot: {robot.name}, n = {robot.n}, tip frame {robot.tip_frame!r}, "
           f"gravity {format_vector(robot.gravity)} m/s^2")
-    print(f"joints: damping D = {format_vector(robot.damping)} N·m·s/rad, armature "
-          f"{format_vector(robot.armature)} kg·m^2")
+    unit = joint_units(robot)
+    print(f"joints: damping D = {format_vector(robot.damping)} {unit('N·m·s/rad', 'N·s/m')}, "
+          f"armature {format_vector(robot.armature)} {unit('kg·m^2', 'kg')}")
     for line in _ignored_dynamics(robot):
         print(line)
 
@@ -191,18 +232,20 @@ def _print_reference(built: BuiltExperiment) -> None:
     """The reference design: impact point and velocity (12), stroke, c_wmax (13), c_v (14)."""
     design = built.design
     ref = built.experiment.config.reference
+    unit = joint_units(built.robot)
     if design is None or ref is None:
         print("reference: none (passive run)")
         return
     print(f"reference: cubic, Td = {ref.period:g} s, Ts = {ref.overrun:g} s, "
           f"phi_hat {ref.phi_hat if isinstance(ref.phi_hat, str) else 'given'}")
     print(f"  impact point {format_vector(design.impact_point)} m at q_r(0) = q_r(Td) = "
-          f"{format_vector(design.q_impact)} rad")
+          f"{format_vector(design.q_impact)} {unit('rad', 'm')}")
     print(f"  impact velocity: tip {format_vector(design.impact_velocity)} m/s, normal speed "
           f"{design.normal_impact_speed:.4g} m/s into the surface, "
           f"{design.normal_exit_speed:.4g} m/s out after it (eq. 12)")
-    print(f"  q_r'(Td) = {format_vector(design.v_pre)} rad/s, "
-          f"q_r'(0) = {format_vector(design.v_post)} rad/s")
+    speed = unit("rad/s", "m/s")
+    print(f"  q_r'(Td) = {format_vector(design.v_pre)} {speed}, "
+          f"q_r'(0) = {format_vector(design.v_post)} {speed}")
     print(f"  stroke: the tip travels {design.max_travel:.4g} m from the surface "
           f"(at s = {design.max_travel_phase:.4g} s), min f on (0, Td) "
           f"{design.min_distance_free:.3g} m")
@@ -216,8 +259,9 @@ def _print_initial(built: BuiltExperiment) -> None:
     v0 = np.asarray(built.initial.v)
     dist = np.asarray(built.initial_distance)
     if dist.size == 1:
-        print(f"initial: q(0) = {format_vector(q0.reshape(-1))} rad, "
-              f"v(0) = {format_vector(v0.reshape(-1))} rad/s")
+        unit = joint_units(built.robot)
+        print(f"initial: q(0) = {format_vector(q0.reshape(-1))} {unit('rad', 'm')}, "
+              f"v(0) = {format_vector(v0.reshape(-1))} {unit('rad/s', 'm/s')}")
         print(f"  tip signed distance f = {float(dist[0]):.6g} m: feasible (free side)")
     else:
         print(f"initial: batch of {dist.size} robots, tip signed distance f in "
@@ -245,7 +289,8 @@ def check_command(args: argparse.Namespace) -> int:
     print(f"surface: {_describe_surface(built.surface.describe())}")
     print(f"impact: restitution e = {cfg.impact.restitution:g}")
     _print_reference(built)
-    print(f"controller: {_describe_controller(cfg.controller.model_dump())}")
+    print(f"controller: "
+          f"{_describe_controller(cfg.controller.model_dump(), joint_units(built.robot))}")
     _print_conditions(built, _print_gains(built))
     _print_initial(built)
     s = cfg.sim
