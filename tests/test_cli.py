@@ -355,29 +355,10 @@ def test_check_gives_a_prismatic_joint_its_own_units(tmp_path: Path) -> None:
     for prefix in ("initial: q(0) = ", "  q_r'(Td) = ", "  impact point "):
         line = next(line for line in lines if line.startswith(prefix))
         assert "(lift: m" in line, line
-
-
-def test_joint_units_of_revolute_prismatic_and_mixed_arms() -> None:
-    from types import SimpleNamespace
-
-    from impactpb.cli.check import joint_units
-
-    class _Joint:
-        def __init__(self, shortname: str) -> None:
-            self._name = shortname
-
-        def shortname(self) -> str:
-            return self._name
-
-    def arm(*kinds: str) -> Any:
-        joints = [_Joint("JointModelUniverse")] + [_Joint(k) for k in kinds]
-        return SimpleNamespace(model=SimpleNamespace(joints=joints), n=len(kinds),
-                               joint_names=[f"j{i}" for i in range(1, len(kinds) + 1)])
-
-    assert joint_units(arm("JointModelRZ", "JointModelRevoluteUnaligned"))("rad", "m") == "rad"
-    assert joint_units(arm("JointModelPZ", "JointModelPrismaticUnaligned"))("rad", "m") == "m"
-    assert joint_units(arm("JointModelRY", "JointModelPX", "JointModelPY"))("rad", "m") \
-        == "rad (j2, j3: m)"
+    code, out, err = run_cli(["run", str(path), "--out", str(tmp_path / "run"), "--no-figures"])
+    assert code == 0, err
+    summary = next(line for line in out.splitlines() if line.startswith("  impacts: "))
+    assert summary.count(" rad (lift: m)") == 2, summary
 
 
 def test_run_writes_the_outputs(tmp_path: Path) -> None:

@@ -411,3 +411,21 @@ def test_one_joint_arm_keeps_the_jacobian_shape() -> None:
     np.testing.assert_allclose(jac[:, 0], fd, atol=1e-8)
     np.testing.assert_allclose(robot.tip_velocity(q, np.array([2.0])), 2.0 * jac[:, 0],
                                rtol=1e-12)
+
+
+MIXED_ARM = Path(__file__).resolve().parent / "data" / "prismatic_lift_arm.urdf"
+
+
+def test_prismatic_joints_and_their_units() -> None:
+    """A prismatic lift carrying a revolute swing: per-joint kinds, and the unit strings of
+    a joint-space vector on a revolute, a mixed and a prismatic arm."""
+    mixed = Robot.from_urdf(MIXED_ARM, tip_frame="tip")
+    assert mixed.joint_names == ("lift", "swing")
+    assert mixed.prismatic == (True, False)
+    assert mixed.joint_unit("rad", "m") == "rad (lift: m)"
+    lift = Robot.from_urdf(MIXED_ARM, tip_frame="tip", locked_joints={"swing": 0.0})
+    assert lift.prismatic == (True,)
+    assert lift.joint_unit("rad/s", "m/s") == "m/s"
+    paper = Robot.from_urdf(ROBOTS / "uemura_2link.urdf", tip_frame="tip")
+    assert paper.prismatic == (False, False)
+    assert paper.joint_unit("N·m", "N") == "N·m"

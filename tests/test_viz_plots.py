@@ -110,6 +110,46 @@ def test_tracking_errors_are_q_minus_qd(run: SimpleNamespace) -> None:
     np.testing.assert_allclose(_vline_times(ax_v), run.impact_t)
 
 
+def test_a_prismatic_joint_is_plotted_in_metres(run: SimpleNamespace) -> None:
+    names = ["lift", "swing"]
+    fig = plots.plot_joint_tracking(run.t, run.q, run.q_d, joint_names=names,
+                                    prismatic=(True, False))
+    assert [ax.get_ylabel() for ax in fig.axes] == ["$q_{1}$ [m]", "$q_{2}$ [rad]"]
+    fig = plots.plot_tracking_errors(run.t, run.q, run.v, run.q_d, run.v_d, joint_names=names,
+                                     units=("rad (lift: m)", "rad/s (lift: m/s)"))
+    ax_q, ax_v = fig.axes
+    assert ax_q.get_ylabel().endswith("[rad (lift: m)]")
+    assert ax_v.get_ylabel().endswith("[rad/s (lift: m/s)]")
+
+
+def test_the_figures_of_a_mixed_arm_name_its_prismatic_joint(
+    run: SimpleNamespace, tmp_path: Path
+) -> None:
+    """write_figures takes the joint kinds and units from the robot."""
+    from impactpb.robot import Robot
+
+    mixed = Robot.from_urdf(Path(__file__).resolve().parent / "data" / "prismatic_lift_arm.urdf",
+                            tip_frame="tip")
+    seen: dict[str, Any] = {}
+    real = (figures.plot_joint_tracking, figures.plot_tracking_errors)
+
+    def tracking(*args: Any, **kwargs: Any) -> Figure:
+        seen["prismatic"] = kwargs["prismatic"]
+        return real[0](*args, **kwargs)
+
+    def errors(*args: Any, **kwargs: Any) -> Figure:
+        seen["units"] = kwargs["units"]
+        return real[1](*args, **kwargs)
+
+    figures.plot_joint_tracking, figures.plot_tracking_errors = tracking, errors
+    try:
+        figures.write_figures(run, mixed, WALL, tmp_path, td=PERIOD, ts=0.2)
+    finally:
+        figures.plot_joint_tracking, figures.plot_tracking_errors = real
+    assert seen == {"prismatic": (True, False),
+                    "units": ("rad (lift: m)", "rad/s (lift: m/s)")}
+
+
 @pytest.mark.parametrize(
     ("call", "match"),
     [

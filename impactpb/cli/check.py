@@ -34,33 +34,6 @@ def format_vector(values: Any, digits: int = 4) -> str:
     return "[" + ", ".join(f"{x:.{digits}g}" for x in a) + "]"
 
 
-def _is_prismatic(robot: Robot, joint_id: int) -> bool:
-    """Whether joint ``joint_id`` (1-based, the model's) is prismatic: its units are m, m/s, N.
-
-    JointModelPX/PY/PZ/PrismaticUnaligned (planar and free joints are rejected at load).
-    """
-    return bool(robot.model.joints[joint_id].shortname().startswith("JointModelP"))
-
-
-def joint_units(robot: Robot) -> Callable[[str, str], str]:
-    """``unit(revolute, prismatic)``: the unit string of a joint-space vector of ``robot``.
-
-    The revolute unit (``rad``) on an arm of revolute joints, the prismatic one (``m``) on an
-    arm of prismatic joints; on a mixed arm the revolute unit followed by the prismatic
-    joints and theirs, e.g. ``rad (lift: m)``.
-    """
-    names = [name for j, name in enumerate(robot.joint_names, 1) if _is_prismatic(robot, j)]
-
-    def unit(revolute: str, prismatic: str) -> str:
-        if not names:
-            return revolute
-        if len(names) == robot.n:
-            return prismatic
-        return f"{revolute} ({', '.join(names)}: {prismatic})"
-
-    return unit
-
-
 def _revolute_units(revolute: str, prismatic: str) -> str:
     return revolute
 
@@ -82,7 +55,8 @@ def _describe_controller(
 ) -> str:
     """One line for a controller config (its ``model_dump()``), gains in ``unit``s.
 
-    ``unit`` is the arm's :func:`joint_units` (default: every joint revolute).
+    ``unit`` is the arm's :meth:`~impactpb.robot.Robot.joint_unit` (default: every joint
+    revolute).
     """
     kind = c.get("type")
     if kind == "none":
@@ -129,7 +103,7 @@ def _print_gains(built: BuiltExperiment) -> ControllerGains | None:
               f"{d.omega_wanted:.4g}, sampled-data cap {d.omega_cap:.4g})"
               + ("" if d.scale == 1.0 else f", inertias scaled by {d.scale:.3g} (coupled PD)")
               + ("" if g.alpha is None else f", alpha = {g.alpha:.4g} 1/s"))
-    mass_unit = joint_units(built.robot)("kg·m^2", "kg")
+    mass_unit = built.robot.joint_unit("kg·m^2", "kg")
     print(f"  joint: R_jj min..max, m = min 1/(R^-1)_jj [{mass_unit}], kv, kp, beta | margins "
           "(bound/value): "
           f"PD Kv·h/m, PD Kp·h/(Kv+d), V(21), Kv-aR, (35) beta<Kv+d, (35) beta·a<Kp | nyq, learn "
@@ -189,7 +163,7 @@ def _print_limits(built: BuiltExperiment) -> None:
     The peak is over ``0 ≤ s ≤ Td``, so it includes ``q̇_r(0) = Φ̂ q̇_r(Td)`` (12).
     """
     robot, ref = built.robot, built.reference
-    unit = joint_units(robot)
+    unit = robot.joint_unit
     speed = unit("rad/s", "m/s")
     limits = robot.urdf_limits()  # yourdfpy, cross-checked against the model
     print(f"limits (URDF, {limits.source}): velocity {format_vector(limits.velocity)} {speed}, "
@@ -198,9 +172,9 @@ def _print_limits(built: BuiltExperiment) -> None:
         return
     v_r = np.asarray(ref.evaluate(np.linspace(0.0, float(ref.period), 401))[1])
     peak = np.abs(v_r).max(axis=0)
-    over = [f"{name} {p:.3g} > {lim:g} {'m/s' if _is_prismatic(robot, j) else 'rad/s'}"
-            for j, (name, p, lim) in enumerate(zip(robot.joint_names, peak,
-                                                   robot.velocity_limits), 1) if p > lim]
+    over = [f"{name} {p:.3g} > {lim:g} {'m/s' if prismatic else 'rad/s'}"
+            for name, p, lim, prismatic in zip(robot.joint_names, peak, robot.velocity_limits,
+                                               robot.prismatic, strict=True) if p > lim]
     print(f"  reference peak |q_r'| {format_vector(peak)} {speed}"
           + (f"; warning: above the velocity limit: {', '.join(over)}" if over else
              ": within the velocity limits"))
@@ -209,9 +183,10 @@ def _print_limits(built: BuiltExperiment) -> None:
 def _ignored_dynamics(robot: Any) -> list[str]:
     """``ignored: ...`` lines for what the robot description carries but impactpb ignores."""
     lines = []
-    for joint_id, (name, value) in enumerate(zip(robot.joint_names, robot.urdf_friction), 1):
+    for name, value, prismatic in zip(robot.joint_names, robot.urdf_friction, robot.prismatic,
+                                      strict=True):
         if value != 0.0:
-            unit = "N" if _is_prismatic(robot, joint_id) else "N·m"
+            unit = "N" if prismatic else "N·m"
             lines.append(f"ignored: {name} friction {float(value)} {unit} "
                          "(Coulomb friction is not modelled)")
     return lines
@@ -221,7 +196,7 @@ def _print_robot(robot: Robot) -> None:
     """The robot, its joint dynamics and what of its description is ignored."""
     print(f"robot: {robot.name}, n = {robot.n}, tip frame {robot.tip_frame!r}, "
           f"gravity {format_vector(robot.gravity)} m/s^2")
-    unit = joint_units(robot)
+    unit = robot.joint_unit
     print(f"joints: damping D = {format_vector(robot.damping)} {unit('N·m·s/rad', 'N·s/m')}, "
           f"armature {format_vector(robot.armature)} {unit('kg·m^2', 'kg')}")
     for line in _ignored_dynamics(robot):
@@ -232,7 +207,7 @@ def _print_reference(built: BuiltExperiment) -> None:
     """The reference design: impact point and velocity (12), stroke, c_wmax (13), c_v (14)."""
     design = built.design
     ref = built.experiment.config.reference
-    unit = joint_units(built.robot)
+    unit = built.robot.joint_unit
     if design is None or ref is None:
         print("reference: none (passive run)")
         return
@@ -259,7 +234,7 @@ def _print_initial(built: BuiltExperiment) -> None:
     v0 = np.asarray(built.initial.v)
     dist = np.asarray(built.initial_distance)
     if dist.size == 1:
-        unit = joint_units(built.robot)
+        unit = built.robot.joint_unit
         print(f"initial: q(0) = {format_vector(q0.reshape(-1))} {unit('rad', 'm')}, "
               f"v(0) = {format_vector(v0.reshape(-1))} {unit('rad/s', 'm/s')}")
         print(f"  tip signed distance f = {float(dist[0]):.6g} m: feasible (free side)")
@@ -290,7 +265,7 @@ def check_command(args: argparse.Namespace) -> int:
     print(f"impact: restitution e = {cfg.impact.restitution:g}")
     _print_reference(built)
     print(f"controller: "
-          f"{_describe_controller(cfg.controller.model_dump(), joint_units(built.robot))}")
+          f"{_describe_controller(cfg.controller.model_dump(), built.robot.joint_unit)}")
     _print_conditions(built, _print_gains(built))
     _print_initial(built)
     s = cfg.sim

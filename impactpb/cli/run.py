@@ -110,8 +110,11 @@ def _run_into(
     return metrics, written, failure
 
 
-def _summary(exp: Experiment, metrics: dict[str, Any], out_dir: Path, written: list[str]) -> None:
-    """Print the run's time, impacts, errors [rad], min signed distance [m] and files."""
+def _summary(
+    exp: Experiment, metrics: dict[str, Any], out_dir: Path, written: list[str],
+    q_unit: str = "rad",
+) -> None:
+    """Print the run's time, impacts, errors (in ``q_unit``), min signed distance [m], files."""
 
     def num(x: Any, unit: str, spec: str = ".3g") -> str:
         return "n/a" if x is None else f"{x:{spec}} {unit}"
@@ -121,14 +124,14 @@ def _summary(exp: Experiment, metrics: dict[str, Any], out_dir: Path, written: l
     if metrics.get("batch_size", 1) == 1:
         final = metrics.get("final_error")
         print(f"  impacts: {metrics.get('impacts')}, final |dq| max "
-              f"{num(final and final.get('max_abs_dq'), 'rad')}, max |dq| over the last 5 s "
-              f"{num(metrics.get('max_abs_dq_last_5s'), 'rad')}, min f "
+              f"{num(final and final.get('max_abs_dq'), q_unit)}, max |dq| over the last 5 s "
+              f"{num(metrics.get('max_abs_dq_last_5s'), q_unit)}, min f "
               f"{num(metrics.get('min_signed_distance'), 'm')}")
     else:
         w = metrics.get("worst", {})
         print(f"  batch of {metrics['batch_size']}: impacts per robot {w.get('impacts_min')} to "
               f"{w.get('impacts_max')}, worst max |dq| over the last 5 s "
-              f"{num(w.get('max_abs_dq_last_5s'), 'rad')}, min f "
+              f"{num(w.get('max_abs_dq_last_5s'), q_unit)}, min f "
               f"{num(w.get('min_signed_distance'), 'm')}")
     loop = metrics.get("tick_loop")
     if loop not in (None, "compiled"):  # the slow path: say why
@@ -182,7 +185,7 @@ def run_command(args: argparse.Namespace) -> int:
         return _failure_exit_code(failure, args.debug, out_dir)
     _warn_inaccurate(metrics)
     if not args.quiet:
-        _summary(exp, metrics, out_dir, written)
+        _summary(exp, metrics, out_dir, written, watchers.built.robot.joint_unit("rad", "m"))
     return _no_impact_exit_code(exp, metrics, out_dir)
 
 

@@ -47,6 +47,17 @@ DEFAULT_GRAVITY = (0.0, 0.0, -9.81)
 VisualSource = Callable[[], "tuple[pin.GeometryModel | None, str | None]"]
 
 
+def _joint_kinds(model: pin.Model) -> tuple[tuple[str, ...], tuple[bool, ...]]:
+    """The joint names in q order and, per joint, whether it is prismatic.
+
+    Prismatic: JointModelPX/PY/PZ/PrismaticUnaligned (planar and free joints are rejected
+    at load).
+    """
+    joints = range(1, model.njoints)
+    return (tuple(model.names[i] for i in joints),
+            tuple(model.joints[i].shortname().startswith("JointModelP") for i in joints))
+
+
 class RobotModel:
     """A fixed-base arm with a tip frame and its physical parameters (see the module docstring).
 
@@ -103,7 +114,7 @@ class RobotModel:
         self._set_parameters(source, gravity, damping, armature)
         self._lower = frozen(model.lowerPositionLimit)
         self._upper = frozen(model.upperPositionLimit)
-        self._joint_names = tuple(model.names[i] for i in range(1, model.njoints))
+        self._joint_names, self._prismatic = _joint_kinds(model)
         self._lower_triangle = np.tril_indices(n, -1)
         self._data = model.createData()
         self._pools = ModelPools(model)  # the batched dynamics' threads (impactpb.threads)
@@ -211,6 +222,28 @@ class RobotModel:
     def joint_names(self) -> tuple[str, ...]:
         """Joint names in q order."""
         return self._joint_names
+
+    @property
+    def prismatic(self) -> tuple[bool, ...]:
+        """Per joint in q order: prismatic (q [m], q̇ [m/s], τ [N]), else revolute.
+
+        A revolute joint's q is in [rad], q̇ in [rad/s], τ in [N·m].
+        """
+        return self._prismatic
+
+    def joint_unit(self, revolute: str, prismatic: str) -> str:
+        """The unit string of a joint-space vector, given its revolute and prismatic units.
+
+        ``revolute`` on an arm of revolute joints, ``prismatic`` on an arm of prismatic
+        joints; on a mixed arm the revolute unit followed by the prismatic joints and theirs:
+        ``joint_unit("rad", "m") == "rad (lift: m)"``.
+        """
+        names = [name for name, p in zip(self._joint_names, self._prismatic, strict=True) if p]
+        if not names:
+            return revolute
+        if len(names) == self._n:
+            return prismatic
+        return f"{revolute} ({', '.join(names)}: {prismatic})"
 
     @property
     def lower_limits(self) -> FloatArray:

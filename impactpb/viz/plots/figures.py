@@ -78,6 +78,33 @@ class _RunArrays:
     who: str
 
 
+def _time_series_figures(
+    run: Any, robot: Any, columns: dict[str, Any] | None, fig_dir: Path
+) -> list[Path]:
+    """``joint_tracking.png`` and, with a desired motion, ``tracking_errors.png`` of robot 0.
+
+    The joint names, kinds and units come from ``robot`` when it has them.
+    """
+    first, who = run.first, run.who
+    names = getattr(robot, "joint_names", None)
+    unit = getattr(robot, "joint_unit", lambda revolute, _: revolute)
+    written = [save_png(plot_joint_tracking(run.t, run.q0, first["q_d"], first["impact_t"], names,
+                                            title=f"Joint angles: actual and desired{who}",
+                                            prismatic=getattr(robot, "prismatic", None)),
+                        fig_dir / "joint_tracking.png")]
+    if first["q_d"] is not None and first["v"] is not None and first["v_d"] is not None:
+        peaks = None if columns is None else (columns["feedforward_peak_time"],
+                                              columns["feedforward_peak"])
+        written.append(save_png(plot_tracking_errors(run.t, run.q0, first["v"], first["q_d"],
+                                                     first["v_d"], first["impact_t"], names,
+                                                     title=f"Tracking errors{who}",
+                                                     feedforward_peaks=peaks,
+                                                     units=(unit("rad", "m"),
+                                                            unit("rad/s", "m/s"))),
+                                fig_dir / "tracking_errors.png"))
+    return written
+
+
 def write_figures(
     trajectory: Any,
     robot: Any,
@@ -113,20 +140,8 @@ def write_figures(
     fig_dir = Path(out_dir) / "figures"
     fig_dir.mkdir(parents=True, exist_ok=True)
     run = _run_arrays(trajectory)
-    first, who = run.first, run.who
-    names = getattr(robot, "joint_names", None)
-    written = [save_png(plot_joint_tracking(run.t, run.q0, first["q_d"], first["impact_t"], names,
-                                            title=f"Joint angles: actual and desired{who}"),
-                        fig_dir / "joint_tracking.png")]
     columns = _table_columns(lyapunov)
-    if first["q_d"] is not None and first["v"] is not None and first["v_d"] is not None:
-        peaks = None if columns is None else (columns["feedforward_peak_time"],
-                                              columns["feedforward_peak"])
-        written.append(save_png(plot_tracking_errors(run.t, run.q0, first["v"], first["q_d"],
-                                                     first["v_d"], first["impact_t"], names,
-                                                     title=f"Tracking errors{who}",
-                                                     feedforward_peaks=peaks),
-                                fig_dir / "tracking_errors.png"))
+    written = _time_series_figures(run, robot, columns, fig_dir)
     written.append(save_png(_tip_path_figure(run, robot, surface), fig_dir / "tip_path.png"))
     cycles = _cycles_figure(run, td, ts, lyapunov if columns is None else columns)
     if cycles is not None:

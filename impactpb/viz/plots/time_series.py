@@ -38,6 +38,7 @@ def plot_joint_tracking(
     impact_t: npt.ArrayLike | None = None,
     joint_names: Sequence[str] | None = None,
     title: str | None = None,
+    prismatic: Sequence[bool] | None = None,
 ) -> Figure:
     """Each joint's angle against the desired one (Fig. 5 style).
 
@@ -48,6 +49,7 @@ def plot_joint_tracking(
         impact_t: Impact times (K,) [s] (NaN ignored), drawn as vertical lines.
         joint_names: Names of the n joints, shown in the axis labels.
         title: Figure title.
+        prismatic: Per joint, whether it is prismatic (its axis in [m]); None: all revolute.
 
     Returns:
         One axis per joint, sharing the time axis.
@@ -65,7 +67,8 @@ def plot_joint_tracking(
         if qds is not None:
             ax.plot(ts, qds[:, j], color=DESIRED, linewidth=1.0, linestyle="--",
                     label="desired $q_d$")
-        ax.set_ylabel(f"$q_{{{j + 1}}}$ [rad]")
+        unit = "m" if prismatic is not None and prismatic[j] else "rad"
+        ax.set_ylabel(f"$q_{{{j + 1}}}$ [{unit}]")
         ax.set_title(labels[j], loc="left", fontsize="small")
         ax.grid(True, alpha=0.3)
     axes[0].legend(loc="upper right", fontsize="small", ncol=3)
@@ -85,6 +88,7 @@ def plot_tracking_errors(
     joint_names: Sequence[str] | None = None,
     title: str | None = None,
     feedforward_peaks: tuple[npt.ArrayLike, npt.ArrayLike] | None = None,
+    units: tuple[str, str] = ("rad", "rad/s"),
 ) -> Figure:
     """Tracking errors Δq = q − q_d and Δq̇ = q̇ − q̇_d of every joint over time.
 
@@ -100,6 +104,8 @@ def plot_tracking_errors(
         feedforward_peaks: ``(times [s], values [N·m])`` of the feedforward's peak in each
             cycle, marked on both axes (the largest named in the legend; only the largest
             beyond :data:`MAX_PEAK_MARKS` cycles), or None.
+        units: The units of Δq and Δq̇ (an arm with prismatic joints: its
+            :meth:`~impactpb.robot.Robot.joint_unit`, e.g. ``("rad (lift: m)", ...)``).
 
     Returns:
         Two axes: Δq [rad] and Δq̇ [rad/s].
@@ -120,8 +126,8 @@ def plot_tracking_errors(
         mark_impacts(ax, impacts)
         ax.axhline(0.0, color="black", linewidth=0.6)
         ax.grid(True, alpha=0.3)
-    ax_q.set_ylabel(r"$\Delta q = q - q_d$ [rad]")
-    ax_v.set_ylabel(r"$\Delta\dot q = \dot q - \dot q_d$ [rad/s]")
+    ax_q.set_ylabel(r"$\Delta q = q - q_d$" + f" [{units[0]}]")
+    ax_v.set_ylabel(r"$\Delta\dot q = \dot q - \dot q_d$" + f" [{units[1]}]")
     ax_q.set_title("position error", loc="left", fontsize="small")
     ax_v.set_title("velocity error (jumps at the impacts)", loc="left", fontsize="small")
     if feedforward_peaks is not None:
