@@ -157,6 +157,7 @@ def test_the_figures_of_a_mixed_arm_name_its_prismatic_joint(
         (lambda r: plots.plot_joint_tracking(r.t, r.q, r.q_d[:, :1]), "q_d: expected shape"),
         (lambda r: plots.plot_joint_tracking(r.t[::-1], r.q), "non-decreasing"),
         (lambda r: plots.plot_tracking_errors(r.t, r.q, r.v, r.q_d, r.v_d[:5]), "v_d"),
+        (lambda r: plots.plot_joint_tracking(r.t, r.q, prismatic=[True]), "prismatic: expected 2"),
     ],
 )
 def test_bad_arrays_raise_input_error(run: SimpleNamespace, call: Any, match: str) -> None:

@@ -54,6 +54,20 @@ def check_series(x: npt.ArrayLike | None, n_samples: int, name: str, n: int | No
     return a
 
 
+def joint_kinds(prismatic: Any, n: int) -> list[bool]:
+    """Per joint, whether it is prismatic: ``prismatic`` (n flags) or None (all revolute).
+
+    Raises:
+        InputError: Not n flags.
+    """
+    if prismatic is None:
+        return [False] * n
+    kinds = [bool(p) for p in np.atleast_1d(np.asarray(prismatic, dtype=bool))]
+    if len(kinds) != n:
+        raise InputError(f"prismatic: expected {n} flags (one per joint), got {len(kinds)}")
+    return kinds
+
+
 def impact_times(impact_t: npt.ArrayLike | None) -> FloatArray:
     """The finite impact times (K,) [s] (none for None; NaN padding dropped)."""
     if impact_t is None:

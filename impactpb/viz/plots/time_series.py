@@ -14,7 +14,7 @@ import numpy.typing as npt
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from impactpb.viz.plots.inputs import check_series, check_times, impact_times
+from impactpb.viz.plots.inputs import check_series, check_times, impact_times, joint_kinds
 from impactpb.viz.plots.style import (
     ACTUAL,
     DESIRED,
@@ -61,14 +61,14 @@ def plot_joint_tracking(
     impacts = impact_times(impact_t)
     fig, axes = new_figure(n)
     labels = joint_labels(n, joint_names)
+    kinds = joint_kinds(prismatic, n)
     for j, ax in enumerate(axes):
         mark_impacts(ax, impacts, label=(j == 0))
         ax.plot(ts, qs[:, j], color=ACTUAL, linewidth=1.1, label="actual $q$")
         if qds is not None:
             ax.plot(ts, qds[:, j], color=DESIRED, linewidth=1.0, linestyle="--",
                     label="desired $q_d$")
-        unit = "m" if prismatic is not None and prismatic[j] else "rad"
-        ax.set_ylabel(f"$q_{{{j + 1}}}$ [{unit}]")
+        ax.set_ylabel(f"$q_{{{j + 1}}}$ [{'m' if kinds[j] else 'rad'}]")
         ax.set_title(labels[j], loc="left", fontsize="small")
         ax.grid(True, alpha=0.3)
     axes[0].legend(loc="upper right", fontsize="small", ncol=3)
