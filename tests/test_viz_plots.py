@@ -123,31 +123,31 @@ def test_a_prismatic_joint_is_plotted_in_metres(run: SimpleNamespace) -> None:
 
 
 def test_the_figures_of_a_mixed_arm_name_its_prismatic_joint(
-    run: SimpleNamespace, tmp_path: Path
+    run: SimpleNamespace, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """write_figures takes the joint kinds and units from the robot."""
     from impactpb.robot import Robot
 
     mixed = Robot.from_urdf(Path(__file__).resolve().parent / "data" / "prismatic_lift_arm.urdf",
                             tip_frame="tip")
-    seen: dict[str, Any] = {}
-    real = (figures.plot_joint_tracking, figures.plot_tracking_errors)
+    labels: dict[str, list[str]] = {}
 
-    def tracking(*args: Any, **kwargs: Any) -> Figure:
-        seen["prismatic"] = kwargs["prismatic"]
-        return real[0](*args, **kwargs)
+    def spy(name: str) -> Any:
+        real = getattr(figures, name)
 
-    def errors(*args: Any, **kwargs: Any) -> Figure:
-        seen["units"] = kwargs["units"]
-        return real[1](*args, **kwargs)
+        def plot(*args: Any, **kwargs: Any) -> Figure:
+            fig = real(*args, **kwargs)
+            labels[name] = [ax.get_ylabel() for ax in fig.axes]
+            return fig
 
-    figures.plot_joint_tracking, figures.plot_tracking_errors = tracking, errors
-    try:
-        figures.write_figures(run, mixed, WALL, tmp_path, td=PERIOD, ts=0.2)
-    finally:
-        figures.plot_joint_tracking, figures.plot_tracking_errors = real
-    assert seen == {"prismatic": (True, False),
-                    "units": ("rad (lift: m)", "rad/s (lift: m/s)")}
+        return plot
+
+    for name in ("plot_joint_tracking", "plot_tracking_errors"):
+        monkeypatch.setattr(figures, name, spy(name))
+    figures.write_figures(run, mixed, WALL, tmp_path, td=PERIOD, ts=0.2)
+    assert labels["plot_joint_tracking"] == ["$q_{1}$ [m]", "$q_{2}$ [rad]"]
+    assert [label.split(" [")[-1] for label in labels["plot_tracking_errors"]] == [
+        "rad (lift: m)]", "rad/s (lift: m/s)]"]
 
 
 @pytest.mark.parametrize(
