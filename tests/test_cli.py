@@ -305,6 +305,16 @@ def test_unknown_config_name_lists_the_shipped_ones(
                                r"of that name \(shipped configs: .*\bpaper_2link\b.*\)$")
 
 
+def _check_config(tmp_path: Path, raw: dict[str, Any]) -> tuple[Path, list[str]]:
+    """Write ``raw`` as ``tmp_path/arm.yaml``, run ``impactpb check`` on it (it must pass);
+    the config's path and the lines printed."""
+    path = tmp_path / "arm.yaml"
+    path.write_text(yaml.safe_dump(raw, sort_keys=False))
+    code, out, err = run_cli(["check", str(path)])
+    assert code == 0, err
+    return path, out.splitlines()
+
+
 def test_check_lists_what_the_urdf_carries_but_is_ignored(tmp_path: Path) -> None:
     text = (DATA.parent / "three_link_arm.urdf").read_text()
     text = text.replace('<dynamics damping="0.1"/>', '<dynamics damping="0.1" friction="1.0"/>')
@@ -312,11 +322,7 @@ def test_check_lists_what_the_urdf_carries_but_is_ignored(tmp_path: Path) -> Non
     raw = yaml.safe_load((DATA / "user_three_link_table.yaml").read_text())
     raw["robot"]["urdf"] = "arm.urdf"
     raw["robot"]["armature"] = [0.01, 0.02, 0.0]
-    path = tmp_path / "arm.yaml"
-    path.write_text(yaml.safe_dump(raw, sort_keys=False))
-    code, out, err = run_cli(["check", str(path)])
-    assert code == 0, err
-    lines = out.splitlines()
+    _, lines = _check_config(tmp_path, raw)
     assert "joints: damping D = [0, 0.1, 0.05] N·m·s/rad, armature [0.01, 0.02, 0] kg·m^2" \
         in lines
     assert [line for line in lines if line.startswith("ignored:")] == [
@@ -340,11 +346,7 @@ def test_check_gives_a_prismatic_joint_its_own_units(tmp_path: Path) -> None:
         "initial": {"dq": [0.01, 0.02], "ddq": [0.0, 0.0]},
         "sim": {"duration": 1.0},
     }
-    path = tmp_path / "arm.yaml"
-    path.write_text(yaml.safe_dump(raw, sort_keys=False))
-    code, out, err = run_cli(["check", str(path)])
-    assert code == 0, err
-    lines = out.splitlines()
+    path, lines = _check_config(tmp_path, raw)
     assert "joints: damping D = [1, 0] N·m·s/rad (lift: N·s/m), armature [0, 0] kg·m^2 " \
         "(lift: kg)" in lines
     assert "limits (URDF, yourdfpy): velocity [2, 10] rad/s (lift: m/s), effort [100, 20] " \
