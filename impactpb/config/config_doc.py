@@ -27,6 +27,10 @@ Generated from the schema (`python -m impactpb.config.config_doc > docs/config.m
 description with units. A section or key whose type is a choice of models lists each
 model's keys under `section (type: name)`. See `docs/architecture.md` section 4 for the
 overview and `docs/gains.md` for the gains derived from the arm.
+
+Joint-space units are those of a revolute joint. For a prismatic joint read m for rad and
+N for N·m: its q is in [m], q̇ in [m/s], τ in [N], damping and Kv in [N·s/m], Kp in [N/m],
+armature in [kg] (`impactpb check` prints each joint's own units).
 """
 
 
