@@ -6,7 +6,7 @@ effective mass of the tip along the normal ``m = (Jn M⁻¹ Jnᵀ)⁻¹`` [kg]: 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 import numpy.typing as npt
@@ -89,8 +89,8 @@ class ImpactResult:
         return float(lost) if lost.ndim == 0 else frozen(lost)
 
 
-_SCALARS = ("impulse", "ke_pre", "ke_post", "normal_speed_pre", "normal_speed_post",
-            "effective_mass")
+#: The per-impact scalar fields (every field but ``v_post``).
+_SCALARS = tuple(f.name for f in fields(ImpactResult) if f.name != "v_post")
 
 
 def make_result(

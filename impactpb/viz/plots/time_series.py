@@ -108,7 +108,7 @@ def plot_tracking_errors(
             :meth:`~impactpb.robot.Robot.joint_unit`, e.g. ``("rad (lift: m)", ...)``).
 
     Returns:
-        Two axes: Δq [rad] and Δq̇ [rad/s].
+        Two axes: Δq and Δq̇, labelled in ``units``.
     """
     ts = check_times(t)
     qs = check_series(q, ts.size, "q")
